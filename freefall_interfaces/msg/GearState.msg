@@ -1,0 +1,14 @@
+# State of one landing gear (inside RigState).
+uint8 UPLOCKED=0
+uint8 IN_TRANSIT=1
+uint8 DOWNLOCKED=2
+
+string<=32 gear_id
+uint8 phase                 # one of the constants above (true phase of the mechanism)
+float64 angle               # rad, 0 = retracted, pi/2 = extended
+float64 angular_velocity    # rad/s, positive = extending
+float64 kinetic_energy      # J, 1/2 I omega^2 about the pivot
+bool uplock_sensor          # uplock proximity sensor as reported (a sensor fault makes it differ)
+bool downlock_sensor        # downlock proximity sensor as reported
+float64 actuator_stroke     # m, piston travel from the retracted end
+float64 actuator_force      # N, P1 A1 - P2 A2 on the piston (Eq. 21)

@@ -1,0 +1,1 @@
+"""freefall_monitor: extension checks (pure functions), cockpit indication and rosbag2 recording."""

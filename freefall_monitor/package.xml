@@ -1,0 +1,26 @@
+<?xml version="1.0"?>
+<?xml-model href="http://download.ros.org/schema/package_format3.xsd" schematypens="http://www.w3.org/2001/XMLSchema"?>
+<package format="3">
+  <name>freefall_monitor</name>
+  <version>0.1.0</version>
+  <description>Down-lock energy and extension-time checks, cockpit gear indication and rosbag2 recording for the freefall rig.</description>
+  <maintainer email="freefall-rig@example.com">freefall rig team</maintainer>
+  <license>Apache-2.0</license>
+
+  <exec_depend>rclpy</exec_depend>
+  <exec_depend>freefall_interfaces</exec_depend>
+  <exec_depend>freefall_sim</exec_depend>
+  <exec_depend>builtin_interfaces</exec_depend>
+  <exec_depend>std_msgs</exec_depend>
+  <exec_depend>sensor_msgs</exec_depend>
+  <exec_depend>rosgraph_msgs</exec_depend>
+  <exec_depend>diagnostic_msgs</exec_depend>
+  <exec_depend>python3-yaml</exec_depend>
+  <!-- rosbags (pure-Python rosbag2 reader/writer) has no rosdep key; setup/ installs it from PyPI. -->
+
+  <test_depend>python3-pytest</test_depend>
+
+  <export>
+    <build_type>ament_python</build_type>
+  </export>
+</package>

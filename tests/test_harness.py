@@ -1,0 +1,159 @@
+"""The launch-free test harness: private domains, in-process and subprocess nodes, guaranteed teardown,
+and DDS confined to loopback."""
+
+import os
+import signal
+import subprocess
+import sys
+import textwrap
+import time
+from pathlib import Path
+
+import psutil
+import pytest
+import rclpy
+from rclpy.executors import SingleThreadedExecutor
+from std_msgs.msg import String
+
+from freefall_rig.launching import lease_domain, wait_for
+from freefall_rig.loopback import non_loopback_sockets
+
+ECHO_NODE = Path(__file__).parent / "nodes" / "echo_node.py"
+
+
+def ping_until_pong(domain_id: int, timeout: float = 15.0) -> str:
+    """From a fresh participant on ``domain_id``: publish pings until a pong comes back; returns it."""
+    ctx = rclpy.Context()
+    rclpy.init(context=ctx, domain_id=domain_id, signal_handler_options=rclpy.SignalHandlerOptions.NO)
+    try:
+        node = rclpy.create_node("pinger", context=ctx)
+        got: list[str] = []
+        node.create_subscription(String, "/test/pong", lambda m: got.append(m.data), 10)
+        ping = node.create_publisher(String, "/test/ping", 10)
+        executor = SingleThreadedExecutor(context=ctx)
+        executor.add_node(node)
+        deadline = time.monotonic() + timeout
+        while not got and time.monotonic() < deadline:
+            ping.publish(String(data=f"ping {domain_id}"))
+            executor.spin_once(timeout_sec=0.05)
+        assert got, f"no pong on domain {domain_id} within {timeout} s"
+        return got[0]
+    finally:
+        ctx.try_shutdown()
+
+
+def test_leased_domains_are_exclusive_and_reusable():
+    with lease_domain() as a, lease_domain() as b:
+        assert a.domain_id != b.domain_id
+        held = a.domain_id
+    # Released: a burst of leases eventually hands the same id out again.
+    leases = [lease_domain() for _ in range(20)]
+    try:
+        assert len({lease.domain_id for lease in leases}) == 20
+    finally:
+        for lease in leases:
+            lease.release()
+    assert 0 <= held <= 101
+
+
+def test_fixture_sets_the_domain_for_the_test(ros_domain):
+    assert os.environ["ROS_DOMAIN_ID"] == str(ros_domain)
+    assert ros_domain != 73  # never the interactive default
+
+
+def test_in_process_node_answers(in_process, ros_domain):
+    sys.path.insert(0, str(ECHO_NODE.parent))
+    try:
+        from echo_node import Echo
+    finally:
+        sys.path.pop(0)
+    handle = in_process(lambda ctx: Echo(context=ctx))
+    assert ping_until_pong(ros_domain) == f"ping {ros_domain}"
+    handle.stop()
+    assert handle.context is None
+
+
+def test_subprocess_node_answers_and_is_stopped(node_process, ros_domain):
+    proc = node_process([sys.executable, str(ECHO_NODE)], name="echo")
+    assert ping_until_pong(ros_domain) == f"ping {ros_domain}"
+    assert proc.is_running()
+    status = proc.stop()
+    assert not proc.is_running()
+    assert not psutil.pid_exists(proc.pid) or psutil.Process(proc.pid).status() == psutil.STATUS_ZOMBIE
+    assert status is not None
+
+
+def test_nodes_on_different_domains_do_not_talk(node_process, ros_domain):
+    node_process([sys.executable, str(ECHO_NODE)], name="echo")
+    with lease_domain() as other:
+        with pytest.raises(AssertionError, match="no pong"):
+            ping_until_pong(other.domain_id, timeout=3.0)
+
+
+def test_no_socket_leaves_loopback(node_process, ros_domain):
+    """Every socket of this test process and of its node subprocess is bound to a loopback address."""
+    proc = node_process([sys.executable, str(ECHO_NODE)], name="echo")
+    ping_until_pong(ros_domain)
+    # Keep a participant alive in this process while looking, so its sockets are open.
+    ctx = rclpy.Context()
+    rclpy.init(context=ctx, domain_id=ros_domain, signal_handler_options=rclpy.SignalHandlerOptions.NO)
+    try:
+        rclpy.create_node("looker", context=ctx)
+        mine = psutil.Process().net_connections(kind="inet")
+        theirs = psutil.Process(proc.pid).net_connections(kind="inet")
+        assert mine and theirs, "expected DDS sockets in both processes"
+        assert non_loopback_sockets() == []
+        assert non_loopback_sockets(proc.pid) == []
+    finally:
+        ctx.try_shutdown()
+
+
+INNER_TESTS = textwrap.dedent("""
+    import sys, time
+    from pathlib import Path
+
+    def test_fails_with_a_node_running(node_process):
+        proc = node_process([sys.executable, "-c", "import time; time.sleep(600)"], name="sleeper")
+        Path("{pidfile}").write_text(str(proc.pid))
+        assert False, "deliberate failure"
+
+    def test_hangs_with_a_node_running(node_process):
+        proc = node_process([sys.executable, "-c", "import time; time.sleep(600)"], name="sleeper")
+        Path("{pidfile}").write_text(str(proc.pid))
+        time.sleep(600)
+""")
+
+
+def _gone(pid: int) -> bool:
+    try:
+        return psutil.Process(pid).status() == psutil.STATUS_ZOMBIE
+    except psutil.NoSuchProcess:
+        return True
+
+
+def test_teardown_stops_nodes_of_a_failing_test(pytester):
+    pidfile = pytester.path / "pid"
+    pytester.makepyfile(INNER_TESTS.format(pidfile=pidfile))
+    result = pytester.runpytest_subprocess("-p", "freefall_rig.pytest_plugin", "-k", "fails")
+    result.assert_outcomes(failed=1)
+    pid = int(pidfile.read_text())
+    assert wait_for(lambda: _gone(pid), timeout=5.0), f"node {pid} outlived its failed test"
+
+
+def test_node_dies_with_a_killed_test_run(pytester):
+    """Even SIGKILL of the whole test run (no teardown at all) leaves no node behind."""
+    pidfile = pytester.path / "pid"
+    pytester.makepyfile(INNER_TESTS.format(pidfile=pidfile))
+    run = subprocess.Popen([sys.executable, "-m", "pytest", "-p", "freefall_rig.pytest_plugin", "-k", "hangs",
+                            "-p", "no:cacheprovider", str(pytester.path)], cwd=pytester.path,
+                           stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    try:
+        assert wait_for(lambda: pidfile.exists() and pidfile.read_text(), timeout=30.0)
+        pid = int(pidfile.read_text())
+        assert psutil.pid_exists(pid)
+        run.send_signal(signal.SIGKILL)
+        run.wait()
+        assert wait_for(lambda: _gone(pid), timeout=5.0), f"node {pid} outlived the killed test run"
+    finally:
+        run.kill()
+        run.wait()

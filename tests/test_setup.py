@@ -1,0 +1,51 @@
+"""setup/setup.sh: a broken step is reported by name and leaves the rig marked not ready."""
+
+from __future__ import annotations
+
+import os
+import shutil
+import subprocess
+from pathlib import Path
+
+
+ROOT = Path(os.environ["FREEFALL_ROOT"])
+
+
+def sandbox(tmp_path: Path, requirements: str, constraints: str) -> Path:
+    """A copy of the setup scripts in a scratch checkout with its own requirements and pins."""
+    root = tmp_path / "checkout"
+    shutil.copytree(ROOT / "setup", root / "setup", ignore=shutil.ignore_patterns("constraints.txt"))
+    shutil.copytree(ROOT / "scripts", root / "scripts", ignore=shutil.ignore_patterns("__pycache__"))
+    (root / "setup" / "requirements.txt").write_text(requirements)
+    (root / "setup" / "constraints.txt").write_text(constraints)
+    return root
+
+
+def run(root: Path, *argv: str, **env: str) -> subprocess.CompletedProcess[str]:
+    clean = {k: v for k, v in os.environ.items() if k not in ("VIRTUAL_ENV", "PYTHONPATH", "AMENT_PREFIX_PATH")}
+    return subprocess.run([str(root / argv[0]), *argv[1:]], capture_output=True, text=True, timeout=240,
+                          env={**clean, **env})
+
+
+def test_broken_pin_names_the_step_and_blocks_the_cli(tmp_path):
+    root = sandbox(tmp_path, "numpy\n", "numpy==0.0.0.999\n")
+    result = run(root, "setup/setup.sh")
+    assert result.returncode != 0
+    assert "step 3/6 'install Python packages' FAILED" in result.stderr
+    assert "numpy" in result.stderr  # pip's own words about the pin are shown
+    assert "what to do:" in result.stderr
+    assert not (root / ".venv" / ".freefall-ready").exists()
+    # The CLI refuses to run on the half-set-up checkout, with the same report.
+    cli = run(root, "scripts/freefall", "doctor")
+    assert cli.returncode != 0
+    assert "'install Python packages' FAILED" in cli.stderr
+    assert "python" not in cli.stdout  # doctor never ran
+
+
+def test_unusable_python_names_the_first_step(tmp_path):
+    root = sandbox(tmp_path, "numpy\n", "numpy==2.0.0\n")
+    result = run(root, "setup/setup.sh", FREEFALL_PYTHON=str(tmp_path / "no-such-python"))
+    assert result.returncode != 0
+    assert "step 1/6 'find Python' FAILED" in result.stderr
+    assert "FREEFALL_PYTHON" in result.stderr
+    assert not (root / ".venv").exists()
