@@ -98,12 +98,15 @@ def test_no_socket_leaves_loopback(node_process, ros_domain):
     ctx = rclpy.Context()
     rclpy.init(context=ctx, domain_id=ros_domain, signal_handler_options=rclpy.SignalHandlerOptions.NO)
     try:
-        rclpy.create_node("looker", context=ctx)
+        # Hold the node: the RMW destroys the context's participant (and its sockets) with its last node, and
+        # an unreferenced node goes whenever the garbage collector next runs.
+        looker = rclpy.create_node("looker", context=ctx)
         mine = psutil.Process().net_connections(kind="inet")
         theirs = psutil.Process(proc.pid).net_connections(kind="inet")
         assert mine and theirs, "expected DDS sockets in both processes"
         assert non_loopback_sockets() == []
         assert non_loopback_sockets(proc.pid) == []
+        looker.destroy_node()
     finally:
         ctx.try_shutdown()
 
