@@ -10,5 +10,5 @@ float64 angular_velocity    # rad/s, positive = extending
 float64 kinetic_energy      # J, 1/2 I omega^2 about the pivot
 bool uplock_sensor          # uplock proximity sensor as reported (a sensor fault makes it differ)
 bool downlock_sensor        # downlock proximity sensor as reported
-float64 actuator_stroke     # m, piston travel from the retracted end
-float64 actuator_force      # N, P1 A1 - P2 A2 on the piston (Eq. 21)
+float64 actuator_stroke     # m, actuator travel since the gear-up position (0 up-locked, full stroke locked)
+float64 actuator_force      # N, P_ext A_ext - P_ret A_ret (Eq. 21); + pushes the gear toward extension

@@ -1,0 +1,16 @@
+"""The free-fall model: pure Python (numpy/scipy), no ROS.
+
+Elements (fluid, atmosphere, orifice, tube, actuator, gear, aero) compose into a :class:`FreefallSystem`
+(one ODE for the three gears and their circuit), advanced by a :class:`Simulation` (stiff solver, chunked
+stepping, down-lock events). :func:`run_extension` is the offline emergency extension.
+"""
+
+from freefall_sim.model.extension import ExtensionResult, GearResult, run_extension
+from freefall_sim.model.flight import FlightCondition, FlightConditionError
+from freefall_sim.model.params import ParameterError, ParameterSet, load_nominal, load_parameters
+from freefall_sim.model.simulation import LockEvent, Simulation, SolverError
+from freefall_sim.model.system import FreefallSystem, GearFaults, GearOutputs, Phase
+
+__all__ = ["ExtensionResult", "FlightCondition", "FlightConditionError", "FreefallSystem", "GearFaults",
+           "GearOutputs", "GearResult", "LockEvent", "ParameterError", "ParameterSet", "Phase", "Simulation",
+           "SolverError", "load_nominal", "load_parameters", "run_extension"]

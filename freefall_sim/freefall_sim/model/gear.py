@@ -1,0 +1,63 @@
+"""Landing-gear rigid-body dynamics: weight torque (Eqs 17-18), viscous friction (Eqs 19-20), Newton (29-30).
+
+Angle convention (contract): alpha = 0 retracted (up-locked), pi/2 extended; the down-lock engages at 89 deg
+and then holds the gear at pi/2 with zero velocity (paper, Section 3).
+
+Swing geometry. The nose gear swings in the aircraft's plane of symmetry, stowed pointing forward and
+extending down and aft; the main gears swing in lateral planes, stowed pointing inboard and extending down and
+outboard. The weight torque is the apparent weight n m g times the horizontal lever arm of the CG, so it falls
+as the gear nears vertical (Eq. 17, nose; Eq. 18, mains). Right wing down (roll > 0) tilts the left gear's
+stowed arm down, giving cos(alpha + roll) for the left gear and cos(alpha - roll) for the right: the +/- of
+Eq. (18). The normal load factor n scales the apparent gravity; roll and pitch tilt it (the paper's
+quasi-static treatment, Eqs 17-18 times n).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+from freefall_sim.model.smooth import smoothstep
+
+DOWNLOCK_ANGLE = math.radians(89.0)  # rad, contract: the down-lock engages here
+EXTENDED_ANGLE = math.pi / 2  # rad, where the lock holds the gear
+LOCK_SPRING_BLEND = math.radians(1.0)  # rad, half-width of the lock spring's engagement
+
+
+@dataclass(frozen=True)
+class GearBody:
+    """Mass properties of one gear (swinging parts) about its pivot."""
+
+    gear_id: str
+    side: int  # 0 nose (longitudinal swing), +1 left main, -1 right main (sign of roll in Eq. 18)
+    mass: float  # kg
+    cg_distance: float  # m, pivot to CG ("a")
+    moment_of_inertia: float  # kg m^2 about the pivot
+    length: float  # m, pivot to wheel axle ("l")
+    viscous_friction: float  # N m s/rad ("B"), bearings and mechanism
+    lock_spring_torque: float  # N m, down-lock spring's pull on the gear once engaged
+    lock_spring_engage_angle: float  # rad, where the lock links start to pull (engagement spread over +/-1 deg)
+
+    def weight_torque(self, alpha: float, gravity: float, load_factor: float, roll: float, pitch: float,
+                      ) -> float:
+        """Extending torque of the apparent weight (N m), Eq. (17) nose / Eq. (18) mains, times n."""
+        weight_moment = load_factor * self.mass * gravity * self.cg_distance
+        if self.side == 0:
+            return weight_moment * math.cos(roll) * math.cos(alpha - pitch)
+        return weight_moment * math.cos(pitch) * math.cos(alpha + self.side * roll)
+
+    def potential_drop(self, alpha: float, gravity: float, load_factor: float, roll: float, pitch: float,
+                       ) -> float:
+        """Work (J) the apparent weight does from alpha = 0 to ``alpha``: the integral of weight_torque."""
+        weight_moment = load_factor * self.mass * gravity * self.cg_distance
+        if self.side == 0:
+            return weight_moment * math.cos(roll) * (math.sin(alpha - pitch) + math.sin(pitch))
+        phase = self.side * roll
+        return weight_moment * math.cos(pitch) * (math.sin(alpha + phase) - math.sin(phase))
+
+    def lock_spring(self, alpha: float) -> float:
+        """Extending torque (N m) of the down-lock springs: they pull the lock links over centre in the last
+        degrees of travel (not in the paper's model; it makes the lock robust to an uphill last few degrees
+        when the aircraft is rolled)."""
+        return self.lock_spring_torque * smoothstep(alpha, self.lock_spring_engage_angle - LOCK_SPRING_BLEND,
+                                                    self.lock_spring_engage_angle + LOCK_SPRING_BLEND)

@@ -1,0 +1,79 @@
+"""Restrictors and valve ports: the orifice law, Eq. (11), with the paper's two discharge-coefficient models.
+
+- sharp-edged: Cd = 0.60 (Merritt), with the laminar limit of a sharp orifice, Cd = delta sqrt(Re) with
+  delta = 0.2 (Merritt), below Re ~ 9 where the two meet. This removes the infinite slope of sqrt(dp) at zero
+  flow (Eq. 11 alone is not Lipschitz there) by physics, not by a tuning constant.
+- length-dependent: Cd from the orifice length, diameter and local Reynolds number, Eqs. (12)-(14). The two
+  branches differ by ~2% where they meet (D Re / L = 50); 1/Cd^2 is blended across 40..62.5 so the law is
+  continuous with a continuous slope. Eq. (13) is linear in Q at low Re (laminar), so it needs no other
+  regularization.
+
+Flows are signed; the pressure drop has the sign of the flow.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+from freefall_sim.model.fluid import FluidState
+from freefall_sim.model.smooth import smoothstep
+
+SHARP_EDGED_CD = 0.60  # Merritt (1967), the paper's value for sharp-edged restrictors and valve ports
+LAMINAR_DELTA = 0.2  # Cd = delta * sqrt(Re) for a sharp orifice in laminar flow (Merritt 1967)
+REGIME_BOUNDARY = 50.0  # D Re / L where the paper switches between Eqs. (12) and (13)
+_BLEND_LOW, _BLEND_HIGH = 40.0, 62.5  # blend window of D Re / L around the boundary
+
+
+def cd_long_orifice(diameter: float, length: float, reynolds: float) -> float:
+    """Discharge coefficient of an orifice with length, Eqs. (12)-(13), blended across D Re / L = 50."""
+    ratio = diameter * reynolds / length  # D_o Re_o / L_o
+    inv_cd2_short = 1.5 + 13.74 * math.sqrt(1.0 / ratio) if ratio > 0 else math.inf  # Eq. (12)
+    inv_cd2_long = 2.28 + 64.0 / ratio if ratio > 0 else math.inf  # Eq. (13)
+    w = smoothstep(ratio, _BLEND_LOW, _BLEND_HIGH)
+    return 1.0 / math.sqrt((1.0 - w) * inv_cd2_long + w * inv_cd2_short)
+
+
+@dataclass
+class Orifice:
+    """A restrictor or valve port of given diameter (m); ``length`` (m) > 0 selects Eqs. (12)-(14)."""
+
+    diameter: float
+    length: float = 0.0
+    area_fraction: float = 1.0  # remaining flow area (a clog fault lowers it)
+
+    def bind(self, fluid: FluidState) -> None:
+        """Precompute the constants for a fluid state (call again when fluid or area change).
+
+        A clogged orifice behaves as one of the same length with the reduced area's diameter.
+        """
+        self.effective_diameter = self.diameter * math.sqrt(self.area_fraction)
+        self.area = math.pi / 4.0 * self.effective_diameter ** 2
+        self.rho = fluid.density
+        # Re_o = 4 rho |Q| / (mu pi D_o), Eq. (14), per unit flow
+        self.re_per_flow = 4.0 * fluid.density / (fluid.dynamic_viscosity * math.pi * self.effective_diameter)
+        self.k_turbulent = self.rho / (2.0 * (SHARP_EDGED_CD * self.area) ** 2)  # dp = k Q^2 at Cd = 0.6
+        # Flow below which a sharp orifice is laminar: Re where delta sqrt(Re) reaches Cd = 0.6.
+        self.q_laminar = (SHARP_EDGED_CD / LAMINAR_DELTA) ** 2 / self.re_per_flow
+
+    @property
+    def sharp_edged(self) -> bool:
+        """True when the sharp-edged Cd = 0.6 applies (no length given)."""
+        return self.length <= 0.0
+
+    def discharge_coefficient(self, flow: float) -> float:
+        """Cd at this signed flow (m^3/s)."""
+        reynolds = self.re_per_flow * abs(flow)
+        if self.sharp_edged:
+            return SHARP_EDGED_CD * math.sqrt(abs(flow) / math.hypot(flow, self.q_laminar)) if flow else 0.0
+        return cd_long_orifice(self.effective_diameter, self.length, reynolds)
+
+    def pressure_drop(self, flow: float) -> float:
+        """Pressure drop (Pa) across the orifice for a signed flow (m^3/s), from Eq. (11)."""
+        if self.sharp_edged:
+            # dp = rho/2 Q |Q| / (Cd A)^2 with Cd -> delta sqrt(Re) below Re ~ 9: dp = k Q sqrt(Q^2 + Q_lam^2)
+            return self.k_turbulent * flow * math.hypot(flow, self.q_laminar)
+        if flow == 0.0:
+            return 0.0
+        cd = cd_long_orifice(self.effective_diameter, self.length, self.re_per_flow * abs(flow))
+        return self.rho / 2.0 * flow * abs(flow) / (cd * self.area) ** 2

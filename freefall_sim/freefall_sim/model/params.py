@@ -1,0 +1,201 @@
+"""Model parameters: the packaged YAML set (values, units, allowed ranges, sources) and its validation.
+
+The packaged ``config/nominal.yaml`` is the one definition of every parameter: each leaf is a mapping
+``{value, unit, range, source}`` (or ``{value, choices, source}`` for a word). A user's parameter file has the
+same layout and may give only some keys, as full leaves or bare values; what it does not give comes from the
+nominal set. Overrides (``--set KEY=VALUE``, ROS parameters) address a leaf by ``group.name``.
+
+Anything wrong is refused with a :class:`ParameterError` that names the key and the allowed range.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import math
+from collections.abc import Iterator, Mapping
+from dataclasses import dataclass, replace
+from difflib import get_close_matches
+from pathlib import Path
+
+import yaml
+
+NOMINAL_FILE = Path(__file__).resolve().parent.parent / "config" / "nominal.yaml"
+
+
+class ParameterError(ValueError):
+    """A parameter file, key or value was refused; the message names the key and what is allowed."""
+
+
+@dataclass(frozen=True)
+class Parameter:
+    """One model parameter: its value with unit, allowed range (or choices) and documented source."""
+
+    key: str
+    value: float | str
+    unit: str
+    source: str
+    minimum: float | None = None
+    maximum: float | None = None
+    choices: tuple[str, ...] = ()
+
+    @property
+    def allowed(self) -> str:
+        """The allowed values in words, for error messages and descriptors."""
+        if self.choices:
+            return "one of " + ", ".join(self.choices)
+        return f"[{self.minimum:g}, {self.maximum:g}] {self.unit}".rstrip()
+
+    def checked(self, value: object, origin: str) -> Parameter:
+        """A copy holding ``value``; raises ParameterError (naming ``origin``) when it is not allowed."""
+        if self.choices:
+            if not isinstance(value, str) or value not in self.choices:
+                raise ParameterError(f"{origin}: {self.key} = {value!r} is not allowed; use {self.allowed}")
+            return replace(self, value=value)
+        if isinstance(value, str):
+            try:
+                value = float(value)
+            except ValueError:
+                raise ParameterError(f"{origin}: {self.key} = {value!r} is not a number; "
+                                     f"allowed {self.allowed}") from None
+        if isinstance(value, bool) or not isinstance(value, (int, float)):
+            raise ParameterError(f"{origin}: {self.key} = {value!r} is not a number; allowed {self.allowed}")
+        number = float(value)
+        if not math.isfinite(number) or not self.minimum <= number <= self.maximum:
+            raise ParameterError(f"{origin}: {self.key} = {number:g} {self.unit} is out of range; "
+                                 f"allowed {self.allowed}")
+        return replace(self, value=number)
+
+
+class ParameterSet(Mapping[str, Parameter]):
+    """An immutable, validated set of model parameters, addressed as ``group.name``."""
+
+    def __init__(self, parameters: Mapping[str, Parameter], origin: str) -> None:
+        self._parameters = dict(parameters)
+        self.origin = origin
+
+    def __getitem__(self, key: str) -> Parameter:
+        return self._parameters[key]
+
+    def __iter__(self) -> Iterator[str]:
+        return iter(self._parameters)
+
+    def __len__(self) -> int:
+        return len(self._parameters)
+
+    def value(self, key: str) -> float | str:
+        """The value of ``key``."""
+        return self._parameters[key].value
+
+    def number(self, key: str) -> float:
+        """The numeric value of ``key`` (SI unit as in the file)."""
+        value = self._parameters[key].value
+        assert isinstance(value, float), key
+        return value
+
+    def group(self, prefix: str) -> dict[str, float | str]:
+        """Values of every ``prefix.name`` key, by ``name``."""
+        start = prefix + "."
+        return {k[len(start):]: p.value for k, p in self._parameters.items() if k.startswith(start)}
+
+    def with_values(self, values: Mapping[str, object], origin: str) -> ParameterSet:
+        """A new set with ``values`` (``group.name`` -> value) applied and validated."""
+        updated = dict(self._parameters)
+        for key, value in values.items():
+            updated[key] = self._known(key, origin).checked(value, origin)
+        return ParameterSet(updated, origin)
+
+    def as_dict(self) -> dict[str, float | str]:
+        """Plain ``key -> value`` mapping (for JSON reports and hashing)."""
+        return {k: p.value for k, p in self._parameters.items()}
+
+    def fingerprint(self) -> str:
+        """SHA-256 (hex, first 16 digits) of every value: two runs with the same fingerprint used the same
+        parameters, wherever they came from."""
+        text = json.dumps(self.as_dict(), sort_keys=True)
+        return hashlib.sha256(text.encode()).hexdigest()[:16]
+
+    def _known(self, key: str, origin: str) -> Parameter:
+        try:
+            return self._parameters[key]
+        except KeyError:
+            near = get_close_matches(key, self._parameters, n=3)
+            hint = f"; did you mean {', '.join(near)}?" if near else "; see config/nominal.yaml for the keys"
+            raise ParameterError(f"{origin}: unknown parameter '{key}'{hint}") from None
+
+
+def _read_yaml(path: Path) -> dict:
+    try:
+        text = path.read_text()
+    except OSError as err:
+        raise ParameterError(f"{path}: cannot read the parameter file ({err.strerror})") from None
+    try:
+        data = yaml.safe_load(text)
+    except yaml.YAMLError as err:
+        raise ParameterError(f"{path}: not valid YAML ({err})") from None
+    if not isinstance(data, dict):
+        raise ParameterError(f"{path}: a parameter file is a mapping of groups (fluid, nose_gear, ...)")
+    return data
+
+
+def _leaves(data: dict, path: Path) -> Iterator[tuple[str, object]]:
+    """``(group.name, leaf)`` of a parameter file: two levels, groups then parameters."""
+    for group, members in data.items():
+        if not isinstance(members, dict):
+            raise ParameterError(f"{path}: '{group}' must be a mapping of parameters")
+        for name, leaf in members.items():
+            yield f"{group}.{name}", leaf
+
+
+def _definition(key: str, leaf: object, path: Path) -> Parameter:
+    """A parameter definition from a leaf of the packaged file (which must be complete)."""
+    if not isinstance(leaf, dict) or "value" not in leaf or "source" not in leaf:
+        raise ParameterError(f"{path}: {key} needs value and source")
+    if "choices" in leaf:
+        param = Parameter(key, leaf["value"], "", str(leaf["source"]), choices=tuple(leaf["choices"]))
+    else:
+        low, high = leaf.get("range", (None, None))
+        if "unit" not in leaf or low is None or high is None:
+            raise ParameterError(f"{path}: {key} needs unit and range [min, max]")
+        param = Parameter(key, leaf["value"], str(leaf["unit"]), str(leaf["source"]), float(low), float(high))
+    return param.checked(param.value, str(path))
+
+
+def load_nominal() -> ParameterSet:
+    """The packaged nominal parameter set."""
+    data = _read_yaml(NOMINAL_FILE)
+    return ParameterSet({key: _definition(key, leaf, NOMINAL_FILE) for key, leaf in _leaves(data, NOMINAL_FILE)},
+                        str(NOMINAL_FILE))
+
+
+def load_parameters(path: str | Path | None = None, overrides: Mapping[str, object] | None = None,
+                    overrides_origin: str = "override") -> ParameterSet:
+    """Nominal set, updated by the file at ``path`` (if any), then by ``overrides``; all validated.
+
+    Errors name the file, or ``overrides_origin`` (e.g. ``--set``) for an override."""
+    params = load_nominal()
+    if path is not None:
+        path = Path(path)
+        values = {}
+        for key, leaf in _leaves(_read_yaml(path), path):
+            known = params._known(key, str(path))  # noqa: SLF001 - same module
+            if isinstance(leaf, dict):
+                if "value" not in leaf:
+                    raise ParameterError(f"{path}: {key} is a mapping without a value")
+                if "unit" in leaf and str(leaf["unit"]) != known.unit:
+                    raise ParameterError(f"{path}: {key} is given in {leaf['unit']!r}; "
+                                         f"the model takes {known.unit!r} (no unit conversion is done)")
+                leaf = leaf["value"]
+            values[key] = leaf
+        params = params.with_values(values, str(path))
+    if overrides:
+        params = params.with_values(overrides, overrides_origin)
+    return params
+
+
+def parse_assignment(text: str) -> tuple[str, str]:
+    """``'group.name=value'`` -> ``('group.name', 'value')``; raises ParameterError otherwise."""
+    key, sep, value = text.partition("=")
+    if not sep or not key.strip() or not value.strip():
+        raise ParameterError(f"--set {text!r}: expected KEY=VALUE, e.g. fluid.temperature=-20")
+    return key.strip(), value.strip()

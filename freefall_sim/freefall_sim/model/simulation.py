@@ -1,0 +1,338 @@
+"""Time stepping of the free-fall system with a stiff solver, in chunks, with the down-lock event.
+
+:class:`Simulation` wraps one scipy ``OdeSolver`` (Radau by default: the chamber pressures are stiff) that
+steps on its own error control with no end time. :meth:`Simulation.advance_to` only *reads* the solution at
+the requested time from the solver's dense output, so where a caller stops (every 10 ms tick of the ROS node,
+or once at the end offline) never changes the steps taken: results are independent of chunk size. An input
+(release, flight condition, fault, temperature) restarts the solver at the instant it is applied, which is
+the same instant for every caller that applies it at the same time.
+
+Down-lock: when a gear's angle crosses 89 deg inside a step, the crossing is located on the step's
+interpolant; the gear's kinetic energy just before the lock is recorded, the gear is set at pi/2 at rest
+(paper, Section 3) and the solver restarts from that instant.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+import numpy as np
+from scipy.integrate import BDF, LSODA, RK45, Radau
+from scipy.optimize import brentq
+
+from freefall_sim.model.flight import FlightCondition
+from freefall_sim.model.system import (
+    ANGLE,
+    EXT,
+    GEAR_SIZE,
+    MANIFOLD,
+    OMEGA,
+    Q_EXT,
+    Q_RET,
+    Q_RETURN,
+    RET,
+    STATE_SIZE,
+    ENERGY_STATES,
+    FreefallSystem,
+    GearFaults,
+    Phase,
+)
+from freefall_sim.names import GEAR_IDS
+
+METHODS = {"BDF": BDF, "Radau": Radau, "LSODA": LSODA, "RK45": RK45}
+DEFAULT_RTOL = 1e-3
+DEFAULT_METHOD = "Radau"  # L-stable: steps over the lightly damped line modes once they have rung down
+
+
+class SolverError(RuntimeError):
+    """The integrator could not continue (the message says why)."""
+
+
+@dataclass(frozen=True)
+class LockEvent:
+    """One gear reaching its down-lock."""
+
+    gear_id: str
+    release_time: float  # s
+    lock_time: float  # s
+    kinetic_energy_at_lock: float  # J, just before the lock
+    angular_velocity_at_lock: float  # rad/s
+
+    @property
+    def extension_time(self) -> float:
+        """Release to down-lock (s)."""
+        return self.lock_time - self.release_time
+
+
+@dataclass
+class GearHistory:
+    """What one gear did since its release: peaks and the energy audit at its lock."""
+
+    release_time: float | None = None
+    lock: LockEvent | None = None
+    peak_angular_velocity: float = 0.0  # rad/s
+    peak_pressure: float = 0.0  # Pa abs, highest chamber pressure
+    audit: dict[str, float] | None = None  # energy terms at the lock (J)
+
+
+def absolute_tolerances(scale: float = 1.0) -> np.ndarray:
+    """Absolute tolerance per state component, in each state's own units (times ``scale``).
+
+    Chosen with DEFAULT_RTOL so that extension times and lock energies move by less than 0.05 % when both
+    are tightened tenfold (tests check it); the chamber and line states are allowed more absolute slack than
+    the gear's motion, whose error is what a lock time and energy integrate.
+    """
+    per_gear = np.empty(GEAR_SIZE)
+    per_gear[[ANGLE, OMEGA]] = 1e-6  # rad, rad/s
+    per_gear[[EXT, RET]] = 1e-10  # m^3 stored: ~0.15 bar in a litre of chamber
+    per_gear[[Q_EXT, Q_RET]] = 1e-6  # m^3/s: 0.06 l/min
+    per_gear[list(ENERGY_STATES.values())] = 1e-2  # J
+    atol = np.empty(STATE_SIZE)
+    atol[:MANIFOLD] = np.tile(per_gear, len(GEAR_IDS))
+    atol[MANIFOLD] = 1e-10
+    atol[Q_RETURN] = 1e-6
+    return atol * scale
+
+
+def jacobian_sparsity() -> np.ndarray:
+    """Which states each derivative reads (rows: derivatives, columns: states).
+
+    A gear's derivatives read its own mechanical and hydraulic states and the manifold pressure; the manifold
+    reads every line flow and the return flow; no derivative reads the energy quadratures.
+    """
+    pattern = np.zeros((STATE_SIZE, STATE_SIZE), dtype=bool)
+    physical = [ANGLE, OMEGA, EXT, RET, Q_EXT, Q_RET]
+    for i in range(len(GEAR_IDS)):
+        rows = slice(i * GEAR_SIZE, (i + 1) * GEAR_SIZE)
+        pattern[rows, [i * GEAR_SIZE + k for k in physical]] = True
+        pattern[rows, MANIFOLD] = True
+        pattern[MANIFOLD, [i * GEAR_SIZE + Q_EXT, i * GEAR_SIZE + Q_RET]] = True
+    pattern[MANIFOLD:, MANIFOLD:] = True
+    return pattern
+
+
+def column_groups(pattern: np.ndarray) -> list[np.ndarray]:
+    """Greedy partition of the columns read by anyone into groups that share no row (perturbed together)."""
+    groups: list[list[int]] = []
+    rows_of: list[np.ndarray] = []
+    for col in np.flatnonzero(pattern.any(axis=0)):
+        for members, rows in zip(groups, rows_of):
+            if not (rows & pattern[:, col]).any():
+                members.append(col)
+                rows |= pattern[:, col]
+                break
+        else:
+            groups.append([col])
+            rows_of.append(pattern[:, col].copy())
+    return [np.array(g) for g in groups]
+
+
+class GroupedJacobian:
+    """Dense forward-difference Jacobian of the rig's ODE in ~a third of the evaluations of a plain one.
+
+    Columns whose rows do not overlap (the same state of different gears) are perturbed in one evaluation;
+    the zero columns of the energy quadratures are never perturbed. Steps are sqrt(eps) relative to the state,
+    or to a typical magnitude per state when the state is near zero.
+    """
+
+    def __init__(self, fun, typical: np.ndarray) -> None:  # noqa: ANN001 - the ODE's f(t, y)
+        self.fun = fun
+        self.pattern = jacobian_sparsity()
+        self.groups = column_groups(self.pattern)
+        self.typical = typical
+
+    def __call__(self, t: float, y: np.ndarray) -> np.ndarray:
+        f0 = self.fun(t, y)
+        jac = np.zeros((STATE_SIZE, STATE_SIZE))
+        steps = 1.5e-8 * np.maximum(np.abs(y), self.typical)
+        for group in self.groups:
+            shifted = y.copy()
+            shifted[group] += steps[group]
+            diff = self.fun(t, shifted) - f0
+            for col in group:
+                rows = self.pattern[:, col]
+                jac[rows, col] = diff[rows] / steps[col]
+        return jac
+
+
+def typical_magnitudes() -> np.ndarray:
+    """Magnitude of each state at which a perturbation is sized when the state itself is near zero."""
+    per_gear = np.empty(GEAR_SIZE)
+    per_gear[[ANGLE, OMEGA]] = 1.0, 0.1  # rad, rad/s
+    per_gear[[EXT, RET]] = 1e-8  # m^3 stored: ~10 kPa in a litre
+    per_gear[[Q_EXT, Q_RET]] = 1e-4  # m^3/s: 6 l/min
+    per_gear[list(ENERGY_STATES.values())] = 1.0  # J (never perturbed)
+    typical = np.empty(STATE_SIZE)
+    typical[:MANIFOLD] = np.tile(per_gear, len(GEAR_IDS))
+    typical[MANIFOLD], typical[Q_RETURN] = 1e-8, 1e-4
+    return typical
+
+
+class Simulation:
+    """The rig's physics advanced in time; inputs take effect at the current time."""
+
+    def __init__(self, system: FreefallSystem, *, method: str = DEFAULT_METHOD, rtol: float = DEFAULT_RTOL,
+                 atol_scale: float = 1.0, start_time: float = 0.0) -> None:
+        if method not in METHODS:
+            raise ValueError(f"method {method!r}: choose one of {', '.join(METHODS)}")
+        self.system = system
+        self.method = method
+        self.rtol = rtol
+        self.atol = absolute_tolerances(atol_scale)
+        self.t = start_time
+        self.y = system.initial_state()
+        self.histories = [GearHistory() for _ in GEAR_IDS]
+        self.steps = 0  # accepted solver steps (statistics)
+        self._jacobian = GroupedJacobian(system.rhs, typical_magnitudes())
+        self._solver = None
+        self._segment = None  # (t_old, t_new, interpolant) of the solver's last step
+        self._pending: tuple[float, int] | None = None  # (time, gear index) of a lock inside that step
+
+    # ----- inputs ---------------------------------------------------------------------------------
+    def release(self, gear_ids: Sequence[str] = GEAR_IDS) -> list[str]:
+        """Open the uplocks of ``gear_ids`` now; returns those that started to fall (not jammed, not yet
+        released)."""
+        released = []
+        for gear_id in gear_ids:
+            index = GEAR_IDS.index(gear_id)
+            gear = self.system.gears[index]
+            if gear.phase is Phase.UPLOCKED and not gear.faults.uplock_jammed:
+                gear.phase = Phase.IN_TRANSIT
+                self.histories[index] = GearHistory(release_time=self.t)
+                released.append(gear_id)
+        if released:
+            self._restart()
+        return released
+
+    def set_flight_condition(self, flight: FlightCondition) -> None:
+        """Change the flight condition from now on."""
+        self.system.set_flight_condition(flight)
+        self._restart()
+
+    def set_fluid_temperature(self, temperature: float) -> None:
+        """Change the fluid temperature (degC) from now on."""
+        self.system.set_fluid_temperature(temperature)
+        self._restart()
+
+    def set_faults(self, gear_id: str, faults: GearFaults) -> None:
+        """Replace one gear's faults from now on."""
+        self.system.gears[GEAR_IDS.index(gear_id)].faults = faults
+        self.system.apply_faults()
+        self._restart()
+
+    def set_reservoir_pressure_fraction(self, fraction: float) -> None:
+        """Reservoir pressurisation kept (0..1) from now on."""
+        self.system.set_reservoir_pressure_fraction(fraction)
+        self._restart()
+
+    def reset(self) -> None:
+        """All gears back to up-locked at rest, every fault cleared, hydraulics at reservoir pressure."""
+        for index, gear in enumerate(self.system.gears):
+            gear.faults = GearFaults()
+            self.histories[index] = GearHistory()
+        self.system.reservoir_pressure_fraction = 1.0
+        self.system.set_flight_condition(self.system.flight)
+        self.system.apply_faults()
+        self.y = self.system.initial_state()
+        self._restart()
+
+    # ----- time -----------------------------------------------------------------------------------
+    def advance_to(self, t_end: float) -> list[LockEvent]:
+        """Integrate to ``t_end`` (s); returns the down-locks that happened on the way."""
+        if t_end < self.t:
+            raise ValueError(f"cannot go back in time from {self.t} to {t_end}")
+        events = []
+        while True:
+            if self._pending is not None and self._pending[0] <= t_end:
+                events.append(self._lock(*self._pending))
+                continue
+            if self._segment is not None and self._segment[1] >= t_end:
+                if t_end > self.t:
+                    self.y = self._segment[2](t_end)
+                    self.t = t_end
+                return events
+            self._step()
+
+    def outputs(self) -> list:
+        """Observable state of every gear now (list of GearOutputs, in gear order)."""
+        return [self.system.gear_outputs(self.y, i) for i in range(len(GEAR_IDS))]
+
+    def _restart(self) -> None:
+        self._solver = None
+        self._segment = None
+        self._pending = None
+
+    def _new_solver(self):  # noqa: ANN202 - scipy OdeSolver
+        options = {"rtol": self.rtol, "atol": self.atol}
+        if self.method in ("BDF", "Radau"):
+            options["jac"] = self._jacobian
+        return METHODS[self.method](self.system.rhs, self.t, self.y, np.inf, **options)
+
+    def _step(self) -> None:
+        if self._solver is None:
+            self._solver = self._new_solver()
+        solver = self._solver
+        t_old = solver.t
+        message = solver.step()
+        if solver.status == "failed":
+            raise SolverError(f"{self.method} failed at t = {t_old:.6f} s: {message}")
+        self.steps += 1
+        interpolant = solver.dense_output()
+        self._segment = (t_old, solver.t, interpolant)
+        self._track_peaks(solver.y)
+        self._pending = self._find_lock(t_old, solver.t, interpolant)
+
+    def _find_lock(self, t_old: float, t_new: float, interpolant) -> tuple[float, int] | None:  # noqa: ANN001
+        earliest = None
+        for index, gear in enumerate(self.system.gears):
+            if gear.phase is not Phase.IN_TRANSIT:
+                continue
+            margin = self.system.lock_margin
+            if margin(interpolant(t_new), index) > 0.0:
+                continue
+            if margin(interpolant(t_old), index) <= 0.0:
+                t_lock = t_old
+            else:
+                t_lock = brentq(lambda t, i=index: margin(interpolant(t), i), t_old, t_new, xtol=1e-12, rtol=1e-12)
+            if earliest is None or t_lock < earliest[0]:
+                earliest = (t_lock, index)
+        return earliest
+
+    def _lock(self, t_lock: float, index: int) -> LockEvent:
+        y = self._segment[2](t_lock)
+        system = self.system
+        gear = system.gears[index]
+        history = self.histories[index]
+        b = index * GEAR_SIZE
+        omega = float(y[b + OMEGA])
+        kinetic = 0.5 * gear.body.moment_of_inertia * omega * omega
+        history.audit = self._audit(y, index)
+        history.peak_angular_velocity = max(history.peak_angular_velocity, abs(omega))
+        event = LockEvent(GEAR_IDS[index], history.release_time, t_lock, kinetic, omega)
+        history.lock = event
+        system.lock(y, index)
+        self.y, self.t = y, t_lock
+        self._restart()
+        return event
+
+    def current_audit(self, index: int) -> dict[str, float]:
+        """Energy terms (J) of gear ``index`` since its release, now."""
+        return self._audit(self.y, index)
+
+    def _audit(self, y: np.ndarray, index: int) -> dict[str, float]:
+        b = index * GEAR_SIZE
+        omega = float(y[b + OMEGA])
+        audit = {term: float(y[b + state]) for term, state in ENERGY_STATES.items()}
+        audit["kinetic_energy"] = 0.5 * self.system.gears[index].body.moment_of_inertia * omega * omega
+        return audit
+
+    def _track_peaks(self, y: np.ndarray) -> None:
+        for index, gear in enumerate(self.system.gears):
+            if gear.phase is Phase.IN_TRANSIT:
+                out = self.system.gear_outputs(y, index)
+                history = self.histories[index]
+                history.peak_angular_velocity = max(history.peak_angular_velocity, abs(out.angular_velocity))
+                history.peak_pressure = max(history.peak_pressure, out.extend_chamber_pressure,
+                                            out.retract_chamber_pressure)
+

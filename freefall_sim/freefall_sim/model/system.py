@@ -1,0 +1,320 @@
+"""The free-fall system: three gears and their actuators on the gravity-extension circuit, as one ODE.
+
+Circuit (docs/model.md draws it). Pulling the free-fall handle opens the uplocks and sets the free-fall valve,
+which connects both lines of every actuator to the return manifold; one return line joins the manifold to the
+reservoir, held at P_R by its pressurisation (the model's boundary condition). Each actuator has its own
+extend line (restrictor 1 at the actuator port) and retract line (restrictor 2), each with its own port in
+the valve; the three gears share only the manifold and the return line. As a gear falls, its retract
+chamber is squeezed and pushes fluid through restrictor 2 and the retract line into the manifold, while its
+extend chamber grows and draws fluid from the manifold through the extend line and restrictor 1. The draw is
+driven only by the few bar of P_R, so a fast gear or cold fluid can starve the extend chamber: it then
+cavitates (a flag in the state) rather than drop below the floor.
+
+State vector: per gear (in GEAR_IDS order) the 11 values of ``GEAR_STATES``, then the manifold's stored volume
+and the return-line flow. Energy terms are integrated with the state so the audit uses the solver's own
+accuracy.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from enum import IntEnum
+
+import numpy as np
+
+from freefall_sim.model.actuator import Actuator
+from freefall_sim.model.aero import NoseGearDrag
+from freefall_sim.model.atmosphere import isa
+from freefall_sim.model.flight import FlightCondition
+from freefall_sim.model.fluid import Fluid, FluidState, effective_bulk_modulus, wall_bulk_modulus
+from freefall_sim.model.gear import DOWNLOCK_ANGLE, EXTENDED_ANGLE, GearBody
+from freefall_sim.model.hydraulics import Line, Storage
+from freefall_sim.model.orifice import Orifice
+from freefall_sim.model.params import ParameterError, ParameterSet
+from freefall_sim.model.tube import Tube
+from freefall_sim.names import GEAR_IDS, NOSE_GEAR
+
+GEAR_STATES = ("angle", "angular_velocity", "extend_chamber", "retract_chamber", "extend_line_flow",
+               "retract_line_flow", "weight_work", "drag_work", "actuator_work", "lock_spring_work",
+               "friction_loss")
+(ANGLE, OMEGA, EXT, RET, Q_EXT, Q_RET, W_WEIGHT, W_DRAG, W_ACT, W_SPRING, W_FRIC) = range(len(GEAR_STATES))
+ENERGY_STATES = {"weight_work": W_WEIGHT, "drag_work": W_DRAG, "actuator_work": W_ACT,
+                 "lock_spring_work": W_SPRING, "friction_loss": W_FRIC}  # audit term -> state index
+GEAR_SIZE = len(GEAR_STATES)
+MANIFOLD = GEAR_SIZE * len(GEAR_IDS)
+Q_RETURN = MANIFOLD + 1
+STATE_SIZE = Q_RETURN + 1
+SIDES = {NOSE_GEAR: 0, "left_main_gear": 1, "right_main_gear": -1}
+
+
+class Phase(IntEnum):
+    """Mechanical phase of a gear (values as GearState's constants)."""
+
+    UPLOCKED = 0
+    IN_TRANSIT = 1
+    DOWNLOCKED = 2
+
+
+@dataclass
+class GearFaults:
+    """Failures acting on one gear (FaultCommand constants map onto these)."""
+
+    uplock_jammed: bool = False
+    restrictor_area_fraction: float = 1.0  # both restrictors of the actuator keep this fraction of area
+    leakage_multiplier: float = 1.0  # on the actuator's internal and external leakage coefficients
+    friction_multiplier: float = 1.0  # on the gear's viscous friction
+    downlock_sensor_failed: bool = False  # reports "not locked" whatever the gear does
+    uplock_sensor_failed: bool = False  # reports "not up-locked" whatever the gear does
+
+    def any(self) -> bool:
+        """True when anything differs from a healthy gear."""
+        return self != GearFaults()
+
+
+@dataclass
+class GearModel:
+    """One gear with its actuator, lines and (nose only) drag."""
+
+    body: GearBody
+    actuator: Actuator
+    extend_line: Line
+    retract_line: Line
+    drag: NoseGearDrag | None
+    chamber_storage: Storage = field(init=False)
+    phase: Phase = Phase.UPLOCKED
+    locked_stroke: float = 0.0  # stroke held by the lock (the lock, not the actuator, travels 89 -> 90 deg)
+    faults: GearFaults = field(default_factory=GearFaults)
+
+
+@dataclass(frozen=True)
+class GearOutputs:
+    """What one gear looks like at an instant (true values; sensors apply faults)."""
+
+    phase: Phase
+    angle: float  # rad
+    angular_velocity: float  # rad/s
+    kinetic_energy: float  # J
+    actuator_stroke: float  # m
+    actuator_force: float  # N
+    extend_chamber_pressure: float  # Pa abs
+    retract_chamber_pressure: float  # Pa abs
+    extend_line_flow: float  # m^3/s, + into the actuator
+    retract_line_flow: float  # m^3/s, + into the actuator
+    cavitating: bool
+    uplock_sensor: bool
+    downlock_sensor: bool
+
+
+def _orifice(params: ParameterSet, prefix: str, which: str) -> Orifice:
+    kind = params.value(f"{prefix}.restrictor_{which}_discharge")
+    length = params.number(f"{prefix}.restrictor_{which}_length") if kind == "length_dependent" else 0.0
+    return Orifice(params.number(f"{prefix}.restrictor_{which}_diameter"), length)
+
+
+def _tube(params: ParameterSet, prefix: str) -> Tube:
+    """The tube whose keys start with ``prefix`` (``group.`` or ``group.name_``)."""
+    return Tube(params.number(f"{prefix}length"), params.number(f"{prefix}inner_diameter"),
+                params.number(f"{prefix}wall_thickness"), params.number("tubing.youngs_modulus"),
+                params.number("tubing.poisson_ratio"))
+
+
+def build_gear(params: ParameterSet, gear_id: str) -> GearModel:
+    """A gear from the parameter set."""
+    p = params.group(gear_id)
+    body = GearBody(gear_id, SIDES[gear_id], p["mass"], p["cg_distance"], p["moment_of_inertia"], p["length"],
+                    p["viscous_friction"], p["lock_spring_torque"], p["lock_spring_engage_angle"])
+    if body.moment_of_inertia < body.mass * body.cg_distance ** 2:
+        raise ParameterError(f"{gear_id}.moment_of_inertia ({body.moment_of_inertia:g} kg m^2) is less than "
+                             f"mass * cg_distance^2 ({body.mass * body.cg_distance ** 2:g}): not a rigid body")
+    actuator = Actuator(gear_id, p["actuator_bore"], p["actuator_rod_diameter"], p["actuator_dead_volume"],
+                        p["actuator_barrel_wall_thickness"], p["actuator_internal_leakage"],
+                        p["actuator_external_leakage"], p["actuator_gear_attachment_radius"],
+                        p["actuator_gear_attachment_angle"], p["actuator_structure_x"], p["actuator_structure_y"])
+    port = params.number("free_fall_valve.port_diameter")
+    lines = [Line(_orifice(params, gear_id, which), _tube(params, f"{gear_id}.{which}_line_"), Orifice(port))
+             for which in ("extend", "retract")]
+    drag = None
+    if gear_id == NOSE_GEAR:
+        a1, a2 = p["drag_exposure_start_angle"], p["drag_wheels_out_angle"]
+        if not a1 < a2:
+            raise ParameterError(f"{gear_id}.drag_exposure_start_angle ({a1:g} rad) must be below "
+                                 f"{gear_id}.drag_wheels_out_angle ({a2:g} rad)")
+        drag = NoseGearDrag(body.length, int(p["drag_wheel_count"]), p["drag_wheel_diameter"], p["drag_wheel_width"],
+                            p["drag_wheel_coefficient"], p["drag_cylinder_length"], p["drag_cylinder_diameter"],
+                            p["drag_cylinder_coefficient"], p["drag_rectangle_length"], p["drag_rectangle_width"],
+                            p["drag_rectangle_coefficient"], a1, a2)
+    return GearModel(body, actuator, lines[0], lines[1], drag)
+
+
+class FreefallSystem:
+    """The ODE of the whole rig for one parameter set; inputs (flight condition, faults) can change between
+    integrations. ``hydraulics=False`` or ``aero=False`` remove those torques (limit cases for tests)."""
+
+    def __init__(self, params: ParameterSet, flight: FlightCondition, *, hydraulics: bool = True,
+                 aero: bool = True) -> None:
+        self.params = params
+        self.hydraulics = hydraulics
+        self.aero = aero
+        self.gravity = params.number("environment.gravity")
+        self.fluid_model = Fluid(
+            str(params.value("fluid.name")), params.number("fluid.viscosity_walther_a"),
+            params.number("fluid.viscosity_walther_b"), params.number("fluid.viscosity_walther_c"),
+            params.number("fluid.density_reference"), params.number("fluid.density_reference_temperature"),
+            params.number("fluid.density_temperature_slope"), params.number("fluid.bulk_modulus"),
+            params.number("fluid.cavitation_pressure"))
+        self.nominal_reservoir_pressure = params.number("reservoir.pressure")
+        self.reservoir_pressure_fraction = 1.0  # of the pressurisation above ambient (fault)
+        self.gears = [build_gear(params, gear_id) for gear_id in GEAR_IDS]
+        self.return_line = _tube(params, "return_line.")
+        self.manifold_volume_extra = params.number("free_fall_valve.internal_volume")
+        self.set_fluid_temperature(params.number("fluid.temperature"))
+        self.set_flight_condition(flight)
+
+    # ----- inputs ---------------------------------------------------------------------------------
+    def set_fluid_temperature(self, temperature: float) -> None:
+        """Bind every element to the fluid at ``temperature`` (degC)."""
+        self.fluid: FluidState = self.fluid_model.at(temperature)
+        fluid = self.fluid
+        for gear in self.gears:
+            for line in (gear.extend_line, gear.retract_line):
+                line.restrictor.area_fraction = gear.faults.restrictor_area_fraction
+                line.bind(fluid)
+            act = gear.actuator
+            gear.chamber_storage = Storage(
+                effective_bulk_modulus(fluid.bulk_modulus, wall_bulk_modulus(
+                    act.bore, act.barrel_wall_thickness, self.params.number("tubing.youngs_modulus"),
+                    self.params.number("tubing.poisson_ratio"))),
+                fluid.cavitation_pressure)
+        self.return_line.bind(fluid)
+        # The manifold lumps the valve body (liquid bulk modulus: a thick casting), the return line and every
+        # line's tube compliance; its effective modulus keeps the sum of the compliances V/beta (Eq. 1).
+        tubes = [self.return_line] + [line.tube for gear in self.gears
+                                      for line in (gear.extend_line, gear.retract_line)]
+        self.manifold_volume = self.manifold_volume_extra + sum(tube.volume for tube in tubes)
+        compliance = self.manifold_volume_extra / fluid.bulk_modulus + sum(tube.compliance for tube in tubes)
+        self.manifold_storage = Storage(self.manifold_volume / compliance, fluid.cavitation_pressure)
+
+    def set_flight_condition(self, flight: FlightCondition) -> None:
+        """Flight condition in force from now on."""
+        self.flight = flight
+        _, self.ambient_pressure, self.air_density = isa(flight.pressure_altitude)
+        self.dynamic_pressure = 0.5 * self.air_density * flight.true_airspeed ** 2
+        self._update_reservoir()
+
+    def set_reservoir_pressure_fraction(self, fraction: float) -> None:
+        """Keep ``fraction`` (0..1) of the reservoir's pressurisation above ambient (1 = healthy)."""
+        self.reservoir_pressure_fraction = fraction
+        self._update_reservoir()
+
+    def _update_reservoir(self) -> None:
+        healthy = self.nominal_reservoir_pressure
+        self.reservoir_pressure = self.ambient_pressure + self.reservoir_pressure_fraction * max(
+            healthy - self.ambient_pressure, 0.0)
+
+    def apply_faults(self) -> None:
+        """Re-bind the elements after a change of any gear's faults."""
+        self.set_fluid_temperature(self.fluid.temperature)
+
+    # ----- state ----------------------------------------------------------------------------------
+    def initial_state(self) -> np.ndarray:
+        """All gears up-locked at rest; every volume at the reservoir pressure."""
+        y = np.zeros(STATE_SIZE)
+        pressure = self.reservoir_pressure
+        for i, gear in enumerate(self.gears):
+            base = i * GEAR_SIZE
+            v_ext, v_ret = gear.actuator.chamber_volumes(0.0)
+            y[base + EXT] = gear.chamber_storage.stored_at(pressure, v_ext)
+            y[base + RET] = gear.chamber_storage.stored_at(pressure, v_ret)
+            gear.phase = Phase.UPLOCKED
+            gear.locked_stroke = 0.0
+        y[MANIFOLD] = self.manifold_storage.stored_at(pressure, self.manifold_volume)
+        return y
+
+    def stroke(self, gear: GearModel, alpha: float) -> tuple[float, float]:
+        """Actuator stroke (m) and ds/dalpha (m/rad) as the gear's phase has them."""
+        if gear.phase is Phase.DOWNLOCKED:
+            return gear.locked_stroke, 0.0
+        return gear.actuator.stroke_and_rate(alpha)
+
+    # ----- dynamics -------------------------------------------------------------------------------
+    def rhs(self, t: float, y: np.ndarray) -> np.ndarray:
+        """dy/dt of the whole rig."""
+        dy = [0.0] * STATE_SIZE
+        flight = self.flight
+        p_manifold = self.manifold_storage.pressure(y[MANIFOLD], self.manifold_volume)
+        manifold_inflow = 0.0
+        for i, gear in enumerate(self.gears):
+            b = i * GEAR_SIZE
+            alpha, omega = y[b + ANGLE], y[b + OMEGA]
+            act = gear.actuator
+            stroke, ds_dalpha = self.stroke(gear, alpha)
+            moving = gear.phase is Phase.IN_TRANSIT
+            v_ext, v_ret = act.chamber_volumes(stroke)
+            p_ext = gear.chamber_storage.pressure(y[b + EXT], v_ext)
+            p_ret = gear.chamber_storage.pressure(y[b + RET], v_ret)
+            if self.hydraulics:
+                stroke_rate = ds_dalpha * omega if moving else 0.0
+                q_ext, q_ret = y[b + Q_EXT], y[b + Q_RET]  # positive out of the actuator
+                internal, out_ext, out_ret = act.leakages(p_ext, p_ret, self.ambient_pressure,
+                                                         gear.faults.leakage_multiplier)
+                dy[b + EXT] = -q_ext - act.extend_area * stroke_rate - internal - out_ext
+                dy[b + RET] = -q_ret + act.retract_area * stroke_rate + internal - out_ret
+                dy[b + Q_EXT] = gear.extend_line.flow_rate_of_change(q_ext, p_ext, p_manifold)
+                dy[b + Q_RET] = gear.retract_line.flow_rate_of_change(q_ret, p_ret, p_manifold)
+                manifold_inflow += q_ext + q_ret
+            if moving:
+                body = gear.body
+                weight = body.weight_torque(alpha, self.gravity, flight.normal_load_factor, flight.roll, flight.pitch)
+                drag = (gear.drag.torque(alpha, self.dynamic_pressure, flight.angle_of_attack)
+                        if self.aero and gear.drag is not None else 0.0)
+                hydraulic = act.force(p_ext, p_ret) * ds_dalpha if self.hydraulics else 0.0
+                spring = body.lock_spring(alpha)
+                friction = body.viscous_friction * gear.faults.friction_multiplier * omega
+                dy[b + ANGLE] = omega
+                dy[b + OMEGA] = (weight + drag + hydraulic + spring - friction) / body.moment_of_inertia
+                dy[b + W_WEIGHT] = weight * omega
+                dy[b + W_DRAG] = drag * omega
+                dy[b + W_ACT] = hydraulic * omega
+                dy[b + W_SPRING] = spring * omega
+                dy[b + W_FRIC] = friction * omega
+        if self.hydraulics:
+            q_return = y[Q_RETURN]
+            friction, inertance = self.return_line.friction_and_inertance(q_return)
+            dy[MANIFOLD] = manifold_inflow - q_return
+            dy[Q_RETURN] = (p_manifold - self.reservoir_pressure - friction) / inertance
+        return np.array(dy)
+
+    # ----- outputs --------------------------------------------------------------------------------
+    def gear_outputs(self, y: np.ndarray, index: int) -> GearOutputs:
+        """The gear's observable state in ``y`` (true values, and sensors as their faults make them)."""
+        gear = self.gears[index]
+        b = index * GEAR_SIZE
+        stroke, _ = self.stroke(gear, y[b + ANGLE])
+        v_ext, v_ret = gear.actuator.chamber_volumes(stroke)
+        p_ext = gear.chamber_storage.pressure(y[b + EXT], v_ext)
+        p_ret = gear.chamber_storage.pressure(y[b + RET], v_ret)
+        omega = y[b + OMEGA]
+        phase = gear.phase
+        return GearOutputs(
+            phase=phase, angle=float(y[b + ANGLE]), angular_velocity=float(omega),
+            kinetic_energy=0.5 * gear.body.moment_of_inertia * omega * omega,
+            actuator_stroke=stroke, actuator_force=gear.actuator.force(p_ext, p_ret),
+            extend_chamber_pressure=p_ext, retract_chamber_pressure=p_ret,
+            extend_line_flow=-float(y[b + Q_EXT]), retract_line_flow=-float(y[b + Q_RET]),
+            cavitating=bool(y[b + EXT] < 0.0 or y[b + RET] < 0.0),
+            uplock_sensor=phase is Phase.UPLOCKED and not gear.faults.uplock_sensor_failed,
+            downlock_sensor=phase is Phase.DOWNLOCKED and not gear.faults.downlock_sensor_failed)
+
+    def lock(self, y: np.ndarray, index: int) -> None:
+        """Engage gear ``index``'s down-lock in state ``y`` (in place): held at pi/2, at rest."""
+        gear = self.gears[index]
+        b = index * GEAR_SIZE
+        gear.locked_stroke = gear.actuator.stroke_and_rate(y[b + ANGLE])[0]
+        gear.phase = Phase.DOWNLOCKED
+        y[b + ANGLE] = EXTENDED_ANGLE
+        y[b + OMEGA] = 0.0
+
+    def lock_margin(self, y: np.ndarray, index: int) -> float:
+        """Angle (rad) left before the down-lock engages (event function; crosses zero at the lock)."""
+        return DOWNLOCK_ANGLE - y[index * GEAR_SIZE + ANGLE]

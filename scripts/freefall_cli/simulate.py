@@ -1,0 +1,158 @@
+"""``freefall simulate``: one emergency extension of the model alone (no ROS), as report, JSON, CSV and plots."""
+
+from __future__ import annotations
+
+import argparse
+import csv
+import json
+import math
+import sys
+from pathlib import Path
+
+from freefall_cli.common import CliError
+
+
+def add_model_arguments(p: argparse.ArgumentParser) -> None:
+    """The parameter and flight-condition flags shared by the commands that run the model."""
+    g = p.add_argument_group("model parameters")
+    g.add_argument("--params", metavar="FILE", help="parameter YAML (the layout of config/nominal.yaml; "
+                   "may give only some keys)")
+    g.add_argument("--set", metavar="KEY=VALUE", action="append", default=[], dest="assignments",
+                   help="set one parameter, e.g. nose_gear.restrictor_retract_diameter=2.8e-3 (repeatable)")
+    f = p.add_argument_group("flight condition (defaults: the parameter set's nominal_flight_condition)")
+    f.add_argument("--airspeed", type=float, metavar="M_S", help="true airspeed (m/s)")
+    f.add_argument("--altitude", type=float, metavar="M", help="pressure altitude (m, ISA)")
+    f.add_argument("--roll-deg", type=float, metavar="D", help="roll (deg, right wing down +)")
+    f.add_argument("--pitch-deg", type=float, metavar="D", help="pitch (deg, nose up +)")
+    f.add_argument("--aoa-deg", type=float, metavar="D", help="angle of attack (deg)")
+    f.add_argument("--load-factor", type=float, metavar="G", help="normal load factor (g, 1 = level flight)")
+
+
+def load_model_inputs(args: argparse.Namespace):  # noqa: ANN201 - (ParameterSet, FlightCondition)
+    """The parameter set and flight condition the flags describe; bad input -> CliError naming it."""
+    from freefall_sim.model import FlightCondition, FlightConditionError, ParameterError, load_parameters
+    from freefall_sim.model.params import parse_assignment
+
+    try:
+        overrides = dict(parse_assignment(a) for a in args.assignments)
+        if args.params is not None and not Path(args.params).is_file():
+            raise CliError(f"--params {args.params}: no such file")
+        params = load_parameters(args.params, overrides, "--set")
+        flight = FlightCondition.nominal(params).as_dict()
+        given = {"true_airspeed": args.airspeed, "pressure_altitude": args.altitude,
+                 "roll": _radians(args.roll_deg), "pitch": _radians(args.pitch_deg),
+                 "angle_of_attack": _radians(args.aoa_deg), "normal_load_factor": args.load_factor}
+        flight.update({k: v for k, v in given.items() if v is not None})
+        return params, FlightCondition(**flight)
+    except ParameterError as err:
+        raise CliError(str(err)) from None
+    except FlightConditionError as err:
+        raise CliError(f"flight condition: {err}") from None
+
+
+def _radians(degrees: float | None) -> float | None:
+    return None if degrees is None else math.radians(degrees)
+
+
+def register(subparsers: argparse._SubParsersAction) -> None:
+    """Add the subcommand."""
+    p = subparsers.add_parser(
+        "simulate", help="run one emergency extension of the model alone (no ROS)",
+        description="Release the uplocks at t = 0 and integrate the free-fall model until every released gear "
+                    "is down-locked. Prints a per-gear report, or JSON with --json.")
+    add_model_arguments(p)
+    o = p.add_argument_group("run and output")
+    o.add_argument("--gears", metavar="IDS", help="comma-separated gear ids to release (default: all three)")
+    o.add_argument("--max-time", type=float, default=60.0, metavar="S",
+                   help="give up on a gear this long after the release (default 60 s)")
+    o.add_argument("--rtol", type=float, help="solver relative tolerance (default: the model's)")
+    o.add_argument("--method", choices=("Radau", "BDF", "LSODA", "RK45"), help="scipy solver (default Radau)")
+    o.add_argument("--json", action="store_true", help="print one JSON object (the contract's shape)")
+    o.add_argument("--csv", metavar="FILE", help="write the time series (SI units) to FILE")
+    o.add_argument("--plot", metavar="DIR", help="write PNG plots (angles, velocities, energies, pressures, flows)")
+    o.add_argument("--sample-interval", type=float, default=0.01, metavar="S",
+                   help="spacing of the CSV/plot time series (default 0.01 s)")
+    p.set_defaults(handler=run)
+
+
+def run(args: argparse.Namespace) -> int:
+    """Run the extension and print/write what was asked; 0 when every released gear locked, else 1."""
+    from freefall_sim.model.extension import run_extension
+    from freefall_sim.model.simulation import DEFAULT_METHOD, DEFAULT_RTOL
+    from freefall_sim.names import GEAR_IDS
+
+    params, flight = load_model_inputs(args)
+    gear_ids = GEAR_IDS if not args.gears else tuple(g.strip() for g in args.gears.split(","))
+    unknown = [g for g in gear_ids if g not in GEAR_IDS]
+    if unknown:
+        raise CliError(f"--gears: unknown gear id {', '.join(unknown)}; choose from {', '.join(GEAR_IDS)}")
+    if not (0.0 < args.max_time <= 3600.0):
+        raise CliError(f"--max-time {args.max_time:g}: allowed (0, 3600] s")
+    if not (1e-4 <= args.sample_interval <= 1.0):
+        raise CliError(f"--sample-interval {args.sample_interval:g}: allowed [1e-4, 1] s")
+    rtol = args.rtol if args.rtol is not None else DEFAULT_RTOL
+    if not (1e-10 <= rtol <= 1e-1):
+        raise CliError(f"--rtol {rtol:g}: allowed [1e-10, 0.1]")
+    method = args.method or DEFAULT_METHOD
+    want_series = args.csv is not None or args.plot is not None
+    result = run_extension(params, flight, gear_ids=gear_ids, max_time=args.max_time, method=method, rtol=rtol,
+                           sample_interval=args.sample_interval if want_series else None)
+    released = set(gear_ids)
+    document = {
+        "gears": {g: r.summary() for g, r in result.gears.items() if g in released},
+        "energy_audit": {g: r.audit for g, r in result.gears.items() if g in released},
+        "inputs": {"flight_condition": flight.as_dict(), "params_file": args.params,
+                   "overrides": dict(a.split("=", 1) for a in args.assignments),
+                   "parameter_fingerprint": params.fingerprint(), "released_gears": list(gear_ids),
+                   "solver": {"method": method, "rtol": rtol}},
+        "run": {"simulated_time": result.simulated_time, "wall_time": result.wall_time,
+                "solver_steps": result.solver_steps},
+    }
+    if args.csv:
+        _write_csv(Path(args.csv), result.series)
+    plots = []
+    if args.plot:
+        from freefall_cli.plots import plot_series
+
+        locks = {g: r.extension_time for g, r in result.gears.items() if r.locked}
+        plots = plot_series(result.series, Path(args.plot), lock_times=locks)
+    if args.json:
+        json.dump(document, sys.stdout, indent=2)
+        print()
+    else:
+        _print_report(document)
+        if args.csv:
+            print(f"time series: {args.csv}")
+        for path in plots:
+            print(f"plot: {path}")
+    return 0 if all(document["gears"][g]["locked"] for g in released) else 1
+
+
+def _write_csv(path: Path, series: dict[str, list[float]]) -> None:
+    from freefall_sim.model.extension import SERIES_UNITS
+
+    path.parent.mkdir(parents=True, exist_ok=True)
+    columns = list(series)
+    header = ["time (s)"] + [f"{c} ({SERIES_UNITS[c.split('.', 1)[1]]})" for c in columns[1:]]
+    with path.open("w", newline="") as handle:
+        writer = csv.writer(handle)
+        writer.writerow(header)
+        writer.writerows(zip(*(series[c] for c in columns)))
+
+
+def _print_report(document: dict) -> None:
+    flight = document["inputs"]["flight_condition"]
+    print(f"emergency extension: {flight['true_airspeed']:.1f} m/s, {flight['pressure_altitude']:.0f} m, "
+          f"roll {math.degrees(flight['roll']):.1f} deg, pitch {math.degrees(flight['pitch']):.1f} deg, "
+          f"aoa {math.degrees(flight['angle_of_attack']):.1f} deg, {flight['normal_load_factor']:.2f} g")
+    print(f"{'gear':<16} {'locked':>6} {'time (s)':>9} {'KE lock (J)':>12} {'peak w (rad/s)':>15} "
+          f"{'peak p (bar)':>13} {'audit':>8}")
+    for gear_id, gear in document["gears"].items():
+        audit = document["energy_audit"][gear_id]
+        time = f"{gear['extension_time']:.3f}" if gear["locked"] else "-"
+        energy = f"{gear['kinetic_energy_at_lock']:.3f}" if gear["locked"] else "-"
+        print(f"{gear_id:<16} {'yes' if gear['locked'] else 'NO':>6} {time:>9} {energy:>12} "
+              f"{gear['peak_angular_velocity']:>15.3f} {gear['peak_pressure'] / 1e5:>13.2f} "
+              f"{audit['residual_fraction'] * 100:>7.3f}%")
+    run = document["run"]
+    print(f"{run['simulated_time']:.2f} s simulated in {run['wall_time']:.2f} s wall ({run['solver_steps']} steps)")
