@@ -60,3 +60,13 @@ def test_physically_inconsistent_values_are_refused():
 def test_flight_condition_refuses_bad_fields_by_name(field, value):
     with pytest.raises(FlightConditionError, match=field):
         FlightCondition(**{field: value})
+
+
+@pytest.mark.parametrize(("temperature", "centistokes"), [(-40.0, 354.0), (0.0, 38.0), (20.0, 19.0), (40.0, 11.0)])
+def test_skydrol_example_file_switches_the_fluid_laws(temperature, centistokes):
+    from freefall_sim.model import FlightCondition, FreefallSystem
+    from freefall_sim.model.params import NOMINAL_FILE
+    params = load_parameters(NOMINAL_FILE.parent / "skydrol_ld4.yaml")
+    assert params.value("fluid.name") == "Skydrol LD-4"
+    fluid = FreefallSystem(params, FlightCondition.nominal(params)).fluid_model
+    assert fluid.kinematic_viscosity(temperature) * 1e6 == pytest.approx(centistokes, rel=0.05)
