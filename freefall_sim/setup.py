@@ -21,5 +21,5 @@ setup(
     maintainer_email="freefall-rig@example.com",
     description="Landing-gear free-fall physics model and its real-time ROS 2 simulation node.",
     license="Apache-2.0",
-    entry_points={"console_scripts": []},
+    entry_points={"console_scripts": ["sim_node = freefall_sim.sim_node:main"]},
 )

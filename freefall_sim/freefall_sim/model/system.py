@@ -97,6 +97,7 @@ class GearOutputs:
     kinetic_energy: float  # J
     actuator_stroke: float  # m
     actuator_force: float  # N
+    actuator_torque: float  # N m on the gear, + toward extension
     extend_chamber_pressure: float  # Pa abs
     retract_chamber_pressure: float  # Pa abs
     extend_line_flow: float  # m^3/s, + into the actuator
@@ -290,16 +291,17 @@ class FreefallSystem:
         """The gear's observable state in ``y`` (true values, and sensors as their faults make them)."""
         gear = self.gears[index]
         b = index * GEAR_SIZE
-        stroke, _ = self.stroke(gear, y[b + ANGLE])
+        stroke, ds_dalpha = self.stroke(gear, y[b + ANGLE])
         v_ext, v_ret = gear.actuator.chamber_volumes(stroke)
         p_ext = gear.chamber_storage.pressure(y[b + EXT], v_ext)
         p_ret = gear.chamber_storage.pressure(y[b + RET], v_ret)
         omega = y[b + OMEGA]
         phase = gear.phase
+        force = gear.actuator.force(p_ext, p_ret) if self.hydraulics else 0.0
         return GearOutputs(
             phase=phase, angle=float(y[b + ANGLE]), angular_velocity=float(omega),
             kinetic_energy=0.5 * gear.body.moment_of_inertia * omega * omega,
-            actuator_stroke=stroke, actuator_force=gear.actuator.force(p_ext, p_ret),
+            actuator_stroke=stroke, actuator_force=force, actuator_torque=force * ds_dalpha,
             extend_chamber_pressure=p_ext, retract_chamber_pressure=p_ret,
             extend_line_flow=-float(y[b + Q_EXT]), retract_line_flow=-float(y[b + Q_RET]),
             cavitating=bool(y[b + EXT] < 0.0 or y[b + RET] < 0.0),

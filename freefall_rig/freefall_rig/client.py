@@ -1,0 +1,228 @@
+"""A client of the rig's topics and services: what a test (or a user's own script) drives the nodes with.
+
+:class:`RigClient` runs its own rclpy context and executor thread on a given domain, keeps every
+``RigState`` (and diagnostics, indications, lock events, reports) it receives, and publishes commands. A command
+can carry a stamp (``at=``, seconds of sim time in fast/lockstep mode) so that the sim node applies it exactly at
+that time, whatever the wall-clock timing of the publisher.
+"""
+
+from __future__ import annotations
+
+import math
+import threading
+import time
+from collections.abc import Callable, Sequence
+
+from freefall_sim import names
+
+DEFAULT_TIMEOUT = 30.0  # s of wall time
+FLIGHT_FIELDS = ("true_airspeed", "pressure_altitude", "roll", "pitch", "angle_of_attack", "normal_load_factor")
+
+
+def _stamp(seconds: float):  # noqa: ANN202 - builtin_interfaces/Time
+    from builtin_interfaces.msg import Time
+
+    sec = math.floor(seconds)
+    return Time(sec=int(sec), nanosec=min(int(round((seconds - sec) * 1e9)), 999_999_999))
+
+
+def stamp_seconds(stamp) -> float:  # noqa: ANN001 - builtin_interfaces/Time
+    """A message stamp in seconds."""
+    return stamp.sec + stamp.nanosec * 1e-9
+
+
+class RigClient:
+    """Publishes the rig's commands and records what the nodes publish, on one ROS domain."""
+
+    def __init__(self, domain_id: int, name: str = "freefall_client") -> None:
+        import rclpy
+        from diagnostic_msgs.msg import DiagnosticArray
+        from freefall_interfaces.msg import (
+            ExtensionReport,
+            FaultCommand,
+            FlightCondition,
+            GearIndication,
+            LockEvent,
+            ReleaseCommand,
+            RigState,
+        )
+        from rclpy.executors import SingleThreadedExecutor
+        from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
+
+        self._lock = threading.Lock()
+        self.states: list = []
+        self.diagnostics: list = []
+        self.indications: list = []
+        self.lock_events: list = []
+        self.reports: list = []
+        self.context = rclpy.Context()
+        rclpy.init(context=self.context, domain_id=domain_id, signal_handler_options=rclpy.SignalHandlerOptions.NO)
+        self.node = rclpy.create_node(name, context=self.context)
+        node = self.node
+        self._release = node.create_publisher(ReleaseCommand, names.CMD_RELEASE, 10)
+        self._flight = node.create_publisher(FlightCondition, names.CMD_FLIGHT_CONDITION, 10)
+        self._fault = node.create_publisher(FaultCommand, names.CMD_FAULT, 10)
+        depth = 10_000  # keep everything a fast-mode run sends while the test thread looks elsewhere
+        node.create_subscription(RigState, names.RIG_STATE, self._keep(self.states), depth)
+        node.create_subscription(DiagnosticArray, names.DIAGNOSTICS, self._keep(self.diagnostics), depth)
+        node.create_subscription(GearIndication, names.INDICATION, self._keep(self.indications), depth)
+        node.create_subscription(LockEvent, names.LOCK_EVENTS, self._keep(self.lock_events), depth)
+        latched = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE,
+                             durability=DurabilityPolicy.TRANSIENT_LOCAL)
+        node.create_subscription(ExtensionReport, names.REPORT, self._keep(self.reports), latched)
+        self._executor = SingleThreadedExecutor(context=self.context)
+        self._executor.add_node(node)
+        self._thread = threading.Thread(target=self._spin, name="freefall-client", daemon=True)
+        self._thread.start()
+
+    def _keep(self, store: list) -> Callable[[object], None]:
+        def callback(msg: object) -> None:
+            with self._lock:
+                store.append(msg)
+        return callback
+
+    def _spin(self) -> None:
+        import contextlib
+
+        from rclpy.executors import ExternalShutdownException
+
+        with contextlib.suppress(ExternalShutdownException):
+            self._executor.spin()
+
+    # ----- waiting ----------------------------------------------------------------------------------
+    def wait_for(self, predicate: Callable[[], bool], timeout: float = DEFAULT_TIMEOUT, what: str = "condition",
+                 ) -> None:
+        """Poll ``predicate`` until true; TimeoutError naming ``what`` after ``timeout`` s of wall time."""
+        deadline = time.monotonic() + timeout
+        while not predicate():
+            if time.monotonic() > deadline:
+                raise TimeoutError(f"no {what} within {timeout:g} s")
+            time.sleep(0.005)
+
+    def wait_for_state(self, predicate: Callable[[object], bool], timeout: float = DEFAULT_TIMEOUT,
+                       what: str = "state", after: int = 0) -> object:
+        """The first recorded RigState (from index ``after``) for which ``predicate`` holds."""
+        found: list = []
+
+        def look() -> bool:
+            with self._lock:
+                for state in self.states[after:]:
+                    if predicate(state):
+                        found.append(state)
+                        return True
+            return False
+        self.wait_for(look, timeout, what)
+        return found[0]
+
+    def wait_for_sim(self, timeout: float = DEFAULT_TIMEOUT) -> None:
+        """Until the sim node publishes states and has discovered this client's command publishers."""
+        self.wait_for(lambda: self.latest() is not None, timeout, "RigState from freefall_sim")
+        self.wait_for(lambda: all(p.get_subscription_count() > 0 for p in (self._release, self._flight, self._fault)),
+                      timeout, "freefall_sim subscribed to the command topics")
+
+    def latest(self):  # noqa: ANN201 - RigState or None
+        """The last RigState received (None before the first)."""
+        with self._lock:
+            return self.states[-1] if self.states else None
+
+    def snapshot(self) -> list:
+        """A copy of every RigState received so far."""
+        with self._lock:
+            return list(self.states)
+
+    # ----- commands ---------------------------------------------------------------------------------
+    def release(self, gear_ids: Sequence[str] = (), at: float | None = None) -> None:
+        """Publish a ReleaseCommand (empty = all gears), applied at sim time ``at`` if given."""
+        from freefall_interfaces.msg import ReleaseCommand
+
+        msg = ReleaseCommand(gear_ids=list(gear_ids))
+        self._stamped(msg, at)
+        self._release.publish(msg)
+
+    def set_flight_condition(self, at: float | None = None, **fields: float) -> None:
+        """Publish a FlightCondition: the last state's condition with ``fields`` changed."""
+        from freefall_interfaces.msg import FlightCondition
+
+        state = self.latest()
+        msg = FlightCondition()
+        if state is not None:  # a copy: the recorded state must not change
+            for key in FLIGHT_FIELDS:
+                setattr(msg, key, getattr(state.flight_condition, key))
+        for key, value in fields.items():
+            if key not in FLIGHT_FIELDS:
+                raise AttributeError(f"FlightCondition has no field {key!r}")
+            setattr(msg, key, float(value))
+        self._stamped(msg, at)
+        self._flight.publish(msg)
+
+    def fault(self, gear_id: str, fault: int, magnitude: float = 0.0, at: float | None = None) -> None:
+        """Publish a FaultCommand (``gear_id`` empty = all gears)."""
+        from freefall_interfaces.msg import FaultCommand
+
+        msg = FaultCommand(gear_id=gear_id, fault=fault, magnitude=float(magnitude))
+        self._stamped(msg, at)
+        self._fault.publish(msg)
+
+    def publish_raw(self, topic: str, msg: object) -> None:
+        """Publish an already built command message on one of the command topics."""
+        publisher = {names.CMD_RELEASE: self._release, names.CMD_FLIGHT_CONDITION: self._flight,
+                     names.CMD_FAULT: self._fault}[topic]
+        publisher.publish(msg)
+
+    @staticmethod
+    def _stamped(msg: object, at: float | None) -> None:
+        if at is not None:
+            msg.header.stamp = _stamp(at)
+
+    # ----- services ---------------------------------------------------------------------------------
+    def call(self, srv_type: type, service: str, request: object, timeout: float = DEFAULT_TIMEOUT) -> object:
+        """Call a service and return its response (TimeoutError if it does not answer)."""
+        client = self.node.create_client(srv_type, service)
+        try:
+            if not client.wait_for_service(timeout_sec=timeout):
+                raise TimeoutError(f"service {service} not available within {timeout:g} s")
+            future = client.call_async(request)
+            self.wait_for(future.done, timeout, f"answer from {service}")
+            return future.result()
+        finally:
+            self.node.destroy_client(client)
+
+    def reset(self) -> object:
+        """Call /freefall_sim/reset; returns the Trigger response."""
+        from std_srvs.srv import Trigger
+
+        return self.call(Trigger, names.RESET, Trigger.Request())
+
+    def step(self, ticks: int) -> object:
+        """Call /freefall_sim/step (lockstep mode); returns the Step response."""
+        from freefall_interfaces.srv import Step
+
+        return self.call(Step, names.STEP, Step.Request(ticks=ticks))
+
+    def set_parameters(self, node_name: str, **values: object) -> list:
+        """Set parameters of a node; returns one SetParametersResult per value."""
+        from rcl_interfaces.srv import SetParameters
+        from rclpy.parameter import Parameter
+
+        request = SetParameters.Request(parameters=[Parameter(k, value=v).to_parameter_msg()
+                                                    for k, v in values.items()])
+        return self.call(SetParameters, f"/{node_name}/set_parameters", request).results
+
+    def close(self) -> None:
+        """Stop the executor thread and shut the context down (idempotent)."""
+        if self._executor is not None:
+            self._executor.shutdown(timeout_sec=2.0)
+            self._executor = None
+        if self._thread is not None:
+            self._thread.join(timeout=5.0)
+            self._thread = None
+        if self.context is not None:
+            self.node.destroy_node()
+            self.context.try_shutdown()
+            self.context = None
+
+    def __enter__(self) -> RigClient:
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.close()

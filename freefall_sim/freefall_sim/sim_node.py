@@ -1,0 +1,424 @@
+"""``freefall_sim``: the real-time simulation node (a thin ROS adapter around :mod:`freefall_sim.rig_core`).
+
+Modes (parameter ``mode``):
+
+- ``realtime``: a stepping thread ticks at ``publish_rate`` against the wall clock scaled by
+  ``real_time_factor``. Tick k is due at ``start + k / (rate * factor)``; a late tick is caught up at once (no
+  drift) and counted as an overrun on ``/diagnostics``. Stamps are the node's clock.
+- ``fast``: ticks back to back, as fast as the machine allows; publishes ``/clock`` with the sim time, and
+  stamps are sim time.
+- ``lockstep``: ticks only when ``/freefall_sim/step`` asks; publishes ``/clock``; stamps are sim time.
+
+Every tick publishes ``/freefall/state`` and ``/joint_states`` with the same stamp. Commands are validated in
+the subscription callback (a bad one is rejected whole, logged and reported on ``/diagnostics``) and applied at
+the start of the next tick. A command whose header stamp lies in the future (sim time in fast/lockstep, the
+node's clock in realtime) waits for that time: scripted scenarios are then exact in every mode.
+"""
+
+from __future__ import annotations
+
+import math
+import statistics
+import threading
+import time
+from collections import deque
+from collections.abc import Callable
+
+import rclpy
+from builtin_interfaces.msg import Time
+from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
+from freefall_interfaces.msg import (
+    ActuatorHydraulics,
+    FaultCommand,
+    GearState,
+    HydraulicState,
+    ReleaseCommand,
+    RigState,
+)
+from freefall_interfaces.msg import FlightCondition as FlightConditionMsg
+from freefall_interfaces.srv import Step
+from rcl_interfaces.msg import FloatingPointRange, ParameterDescriptor, SetParametersResult
+from rclpy.exceptions import InvalidParameterValueException
+from rclpy.executors import ExternalShutdownException
+from rclpy.node import Node
+from rclpy.parameter import Parameter
+from rosgraph_msgs.msg import Clock
+from sensor_msgs.msg import JointState
+from std_srvs.srv import Trigger
+
+from freefall_sim import names
+from freefall_sim.model import ParameterError, load_parameters
+from freefall_sim.model.params import ParameterSet
+from freefall_sim.rig_core import (
+    Command,
+    CommandRejected,
+    Reset,
+    RigCore,
+    validate_fault,
+    validate_flight_condition,
+)
+
+MODES = ("realtime", "fast", "lockstep")
+QOS_DEPTH = 10  # contract: reliable, keep-last 10
+DIAGNOSTICS_PERIOD = 1.0  # s of wall time
+MAX_STEP_TICKS = 1_000_000
+# Fast mode sleeps this long between ticks: a real sleep hands the GIL to the executor thread (commands,
+# services); without it the stepping thread, which drops the GIL only inside rclpy calls, starves it.
+FAST_MODE_YIELD = 1e-4  # s
+
+
+def _time_msg(seconds: float) -> Time:
+    sec = math.floor(seconds)
+    return Time(sec=int(sec), nanosec=min(int(round((seconds - sec) * 1e9)), 999_999_999))
+
+
+def _seconds(stamp: Time) -> float:
+    return stamp.sec + stamp.nanosec * 1e-9
+
+
+class StartupError(RuntimeError):
+    """The node cannot start with these parameters (the message names the bad one)."""
+
+
+class SimNode(Node):
+    """The rig's simulation node."""
+
+    def __init__(self, **kwargs: object) -> None:
+        super().__init__(names.SIM_NODE, **kwargs)
+        self.mode = self._declare_choice("mode", "realtime", MODES, "stepping: realtime | fast | lockstep")
+        self.rate = self._declare_number("publish_rate", 100.0, 1.0, 1000.0, "Hz", "ticks (and states) per second")
+        self.real_time_factor = self._declare_number("real_time_factor", 1.0, 0.01, 100.0, "-",
+                                                     "sim seconds per wall second (realtime mode)")
+        params_file = self.declare_parameter(
+            "model_params_file", "", ParameterDescriptor(
+                description="model parameter YAML (layout of config/nominal.yaml); empty = the packaged "
+                            "nominal set", read_only=True)).value
+        try:
+            base = load_parameters(params_file or None)
+        except ParameterError as err:
+            raise StartupError(f"model_params_file: {err}") from None
+        params = self._declare_model_parameters(base)
+        self.core = RigCore(params, 1.0 / self.rate)
+        self._lock = threading.Lock()
+        self._scheduled: list[tuple[float, int, Command]] = []  # (due time, arrival order, command)
+        self._arrivals = 0
+        self._rejected = 0
+        self._last_rejection = ""
+        self._overruns = 0
+        self._lateness: deque[float] = deque(maxlen=2000)  # s, realtime ticks
+        self._tick_cost: deque[float] = deque(maxlen=2000)  # s of wall time per tick
+        self._last_command_applied: dict[str, float] = {}
+        self._stop = threading.Event()
+        self._reset_done = threading.Event()
+        self._rebase = False  # set when real_time_factor changes: the realtime schedule restarts
+
+        self._state_pub = self.create_publisher(RigState, names.RIG_STATE, QOS_DEPTH)
+        self._joint_pub = self.create_publisher(JointState, names.JOINT_STATES, QOS_DEPTH)
+        self._diag_pub = self.create_publisher(DiagnosticArray, names.DIAGNOSTICS, QOS_DEPTH)
+        self._clock_pub = self.create_publisher(Clock, names.CLOCK, QOS_DEPTH) if self.mode != "realtime" else None
+        self.create_subscription(ReleaseCommand, names.CMD_RELEASE, self._on_release, QOS_DEPTH)
+        self.create_subscription(FlightConditionMsg, names.CMD_FLIGHT_CONDITION, self._on_flight_condition,
+                                 QOS_DEPTH)
+        self.create_subscription(FaultCommand, names.CMD_FAULT, self._on_fault, QOS_DEPTH)
+        self.create_service(Trigger, names.RESET, self._on_reset)
+        self.create_service(Step, names.STEP, self._on_step)
+        self.add_on_set_parameters_callback(self._on_set_parameters)
+        self.create_timer(DIAGNOSTICS_PERIOD, self._publish_diagnostics)
+        self._thread = None
+        if self.mode != "lockstep":
+            self._thread = threading.Thread(target=self._run, name="freefall-sim-stepper", daemon=True)
+            self._thread.start()
+        self.get_logger().info(f"{self.mode} mode, {self.rate:g} Hz, parameters {params.origin}")
+
+    # ----- parameters -----------------------------------------------------------------------------
+    def _declare_choice(self, name: str, default: str, choices: tuple[str, ...], text: str) -> str:
+        value = self.declare_parameter(name, default, ParameterDescriptor(
+            description=f"{text} (one of {', '.join(choices)})", read_only=True)).value
+        if value not in choices:
+            raise StartupError(f"parameter {name} = {value!r}: allowed {', '.join(choices)}")
+        return value
+
+    def _declare_number(self, name: str, default: float, low: float, high: float, unit: str, text: str) -> float:
+        value = self.declare_parameter(name, default, ParameterDescriptor(
+            description=f"{text} ({unit})", dynamic_typing=True, read_only=name != "real_time_factor",
+            floating_point_range=[FloatingPointRange(from_value=low, to_value=high)])).value
+        if isinstance(value, bool) or not isinstance(value, (int, float)) or not (
+                math.isfinite(value) and low <= value <= high):
+            raise StartupError(f"parameter {name} = {value!r}: allowed [{low:g}, {high:g}] {unit}")
+        return float(value)
+
+    def _declare_model_parameters(self, base: ParameterSet) -> ParameterSet:
+        """Every model parameter as a ROS parameter (descriptor: unit, range, source); returns the set in force
+        after command-line overrides, validated."""
+        values = {}
+        for key, p in base.items():
+            if isinstance(p.value, float):
+                descriptor = ParameterDescriptor(
+                    description=f"{p.unit}; {p.source}", dynamic_typing=True,
+                    additional_constraints=f"allowed {p.allowed}",
+                    floating_point_range=[FloatingPointRange(from_value=p.minimum, to_value=p.maximum)])
+            else:
+                descriptor = ParameterDescriptor(description=p.source, additional_constraints=f"allowed {p.allowed}")
+            try:
+                values[key] = self.declare_parameter(key, p.value, descriptor).value
+            except InvalidParameterValueException as err:  # an override outside the descriptor's range
+                try:
+                    p.checked(err.args[1] if len(err.args) > 1 else None, "ROS parameter")
+                except ParameterError as named:
+                    raise StartupError(str(named)) from None
+                raise StartupError(f"{key}: {err}") from None
+        try:
+            return base.with_values(values, "ROS parameter")
+        except ParameterError as err:
+            raise StartupError(str(err)) from None
+
+    def _on_set_parameters(self, changes: list[Parameter]) -> SetParametersResult:
+        if not hasattr(self, "core"):  # declarations during __init__
+            return SetParametersResult(successful=True)
+        model = {p.name: p.value for p in changes if p.name in self.core.params}
+        other = [p for p in changes if p.name not in self.core.params]
+        for p in other:
+            if p.name == "real_time_factor":
+                value = p.value
+                if isinstance(value, bool) or not isinstance(value, (int, float)) or not 0.01 <= value <= 100.0:
+                    return self._refuse_parameter(f"real_time_factor = {value!r}: allowed [0.01, 100]")
+        if model:
+            try:
+                with self._lock:
+                    self.core.submit(self.core.validate_parameters(model))
+            except CommandRejected as err:
+                return self._refuse_parameter(str(err))
+        for p in other:
+            if p.name == "real_time_factor":
+                self.real_time_factor = float(p.value)
+                self._rebase = True
+        return SetParametersResult(successful=True)
+
+    def _refuse_parameter(self, reason: str) -> SetParametersResult:
+        self._reject(f"parameter change refused: {reason}")
+        return SetParametersResult(successful=False, reason=reason)
+
+    # ----- commands -------------------------------------------------------------------------------
+    def _accept(self, what: str, stamp: Time, build: Callable[[], Command]) -> None:
+        """Validate a command and schedule it (or reject it, logged and on /diagnostics)."""
+        try:
+            with self._lock:
+                command = build()
+                due = _seconds(stamp)
+                self._arrivals += 1
+                if due <= self._now():
+                    self.core.submit(command)
+                else:
+                    self._scheduled.append((due, self._arrivals, command))
+                    self._scheduled.sort(key=lambda item: item[:2])
+        except CommandRejected as err:
+            self._reject(f"{what} rejected: {err}")
+
+    def _on_release(self, msg: ReleaseCommand) -> None:
+        self._accept("release", msg.header.stamp, lambda: self.core.validate_release(list(msg.gear_ids)))
+
+    def _on_flight_condition(self, msg: FlightConditionMsg) -> None:
+        values = {f: getattr(msg, f) for f in ("true_airspeed", "pressure_altitude", "roll", "pitch",
+                                              "angle_of_attack", "normal_load_factor")}
+        self._accept("flight condition", msg.header.stamp, lambda: validate_flight_condition(values))
+
+    def _on_fault(self, msg: FaultCommand) -> None:
+        self._accept("fault", msg.header.stamp, lambda: validate_fault(msg.gear_id, msg.fault, msg.magnitude))
+
+    def _reject(self, text: str) -> None:
+        self._rejected += 1
+        self._last_rejection = text
+        self.get_logger().warning(text)
+        self._publish_diagnostics(extra=DiagnosticStatus(
+            level=DiagnosticStatus.WARN, name=f"{names.SIM_NODE}: commands", message=text,
+            hardware_id=names.SIM_NODE, values=[KeyValue(key="rejected", value=str(self._rejected))]))
+
+    def _on_reset(self, request: Trigger.Request, response: Trigger.Response) -> Trigger.Response:
+        with self._lock:
+            self._scheduled.clear()
+            self.core.submit(Reset())
+            self._reset_done.clear()
+        if self.mode == "lockstep":
+            self._tick()
+        elif not self._reset_done.wait(timeout=5.0):
+            response.success, response.message = False, "reset queued but no tick ran within 5 s"
+            return response
+        response.success = True
+        response.message = f"all gears up-locked, faults cleared at sim time {self.core.time:.3f} s"
+        return response
+
+    def _on_step(self, request: Step.Request, response: Step.Response) -> Step.Response:
+        if self.mode != "lockstep":
+            response.success, response.message = False, f"step works in lockstep mode only (mode is {self.mode})"
+        elif not 1 <= request.ticks <= MAX_STEP_TICKS:
+            response.success = False
+            response.message = f"ticks {request.ticks}: allowed 1..{MAX_STEP_TICKS}"
+        else:
+            for _ in range(request.ticks):
+                self._tick()
+            response.success, response.message = True, f"{request.ticks} tick(s)"
+        response.sim_time = _time_msg(self.core.time)
+        return response
+
+    # ----- stepping -------------------------------------------------------------------------------
+    def _now(self) -> float:
+        """The time a command stamp is compared with: sim time, or the node's clock in realtime mode."""
+        if self.mode == "realtime":
+            return self.get_clock().now().nanoseconds * 1e-9
+        return self.core.time
+
+    def _run(self) -> None:
+        try:
+            self._loop()
+        except Exception:  # a shutdown (SIGINT) invalidates the context under a publish: end quietly then
+            if self.context.ok() and not self._stop.is_set():
+                raise
+
+    def _loop(self) -> None:
+        period_wall = 1.0 / (self.rate * self.real_time_factor)
+        start, k = time.monotonic(), 0
+        while not self._stop.is_set() and self.context.ok():
+            if self.mode == "realtime":
+                if self._rebase:  # real_time_factor changed: restart the schedule from now
+                    period_wall, start, k, self._rebase = 1.0 / (self.rate * self.real_time_factor), \
+                        time.monotonic(), 0, False
+                k += 1
+                due = start + k * period_wall
+                delay = due - time.monotonic()
+                if delay > 0 and self._stop.wait(delay):
+                    break
+                late = time.monotonic() - due
+                self._lateness.append(max(late, 0.0))
+                behind = int(late / period_wall)
+                if behind > 0:  # catch up: run the missed ticks now, publish the last
+                    self._overruns += behind
+                    k += behind
+                    for _ in range(behind):
+                        self._tick(publish=False)
+            elif self._stop.wait(FAST_MODE_YIELD):
+                break
+            self._tick()
+
+    def _tick(self, publish: bool = True) -> None:
+        began = time.perf_counter()
+        with self._lock:
+            now = self.core.time
+            while self._scheduled and self._scheduled[0][0] <= now + 1e-12:
+                self.core.submit(self._scheduled.pop(0)[2])
+            result = self.core.tick()
+            outputs = self.core.outputs()
+            if any(isinstance(c, Reset) for c in result.applied):
+                self._reset_done.set()
+            if publish:
+                self._publish_state(outputs)
+        self._tick_cost.append(time.perf_counter() - began)
+        for lock in result.locks:
+            self.get_logger().info(f"{lock.gear_id} down-locked {lock.extension_time:.3f} s after release, "
+                                   f"{lock.kinetic_energy_at_lock:.2f} J")
+
+    def _stamp(self) -> Time:
+        if self.mode == "realtime":
+            return self.get_clock().now().to_msg()
+        return _time_msg(self.core.time)
+
+    def _publish_state(self, outputs: list) -> None:
+        stamp = self._stamp()
+        if self._clock_pub is not None:
+            self._clock_pub.publish(Clock(clock=stamp))
+        core = self.core
+        system = core.simulation.system
+        fluid = system.fluid
+        state = RigState()
+        state.header.stamp = stamp
+        state.header.frame_id = "aircraft"
+        state.gears = [GearState(gear_id=g, phase=int(o.phase), angle=o.angle, angular_velocity=o.angular_velocity,
+                                 kinetic_energy=o.kinetic_energy, uplock_sensor=o.uplock_sensor,
+                                 downlock_sensor=o.downlock_sensor, actuator_stroke=o.actuator_stroke,
+                                 actuator_force=o.actuator_force)
+                       for g, o in zip(names.GEAR_IDS, outputs)]
+        state.hydraulics = HydraulicState(
+            reservoir_pressure=system.reservoir_pressure, fluid_temperature=fluid.temperature,
+            fluid_density=fluid.density, fluid_viscosity=fluid.dynamic_viscosity,
+            actuators=[ActuatorHydraulics(gear_id=g, extend_chamber_pressure=o.extend_chamber_pressure,
+                                          retract_chamber_pressure=o.retract_chamber_pressure,
+                                          extend_line_flow=o.extend_line_flow,
+                                          retract_line_flow=o.retract_line_flow, cavitating=o.cavitating)
+                       for g, o in zip(names.GEAR_IDS, outputs)])
+        flight = core.flight
+        state.flight_condition = FlightConditionMsg(
+            true_airspeed=flight.true_airspeed, pressure_altitude=flight.pressure_altitude, roll=flight.roll,
+            pitch=flight.pitch, angle_of_attack=flight.angle_of_attack,
+            normal_load_factor=flight.normal_load_factor)
+        state.flight_condition.header.stamp = stamp
+        state.active_faults = core.active_faults()
+        joints = JointState(name=list(names.GEAR_IDS), position=[o.angle for o in outputs],
+                            velocity=[o.angular_velocity for o in outputs],
+                            effort=[o.actuator_torque for o in outputs])
+        joints.header = state.header
+        self._state_pub.publish(state)
+        self._joint_pub.publish(joints)
+
+    # ----- diagnostics ----------------------------------------------------------------------------
+    def _publish_diagnostics(self, extra: DiagnosticStatus | None = None) -> None:
+        with self._lock:
+            sim = self.core.simulation
+            outputs = self.core.outputs()
+            phases = ", ".join(f"{g}={o.phase.name}" for g, o in zip(names.GEAR_IDS, outputs))
+            cavitating = [g for g, o in zip(names.GEAR_IDS, outputs) if o.cavitating]
+            sim_time, steps = self.core.time, sim.steps
+            lateness, cost = list(self._lateness), list(self._tick_cost)
+        model = DiagnosticStatus(
+            level=DiagnosticStatus.OK, name=f"{names.SIM_NODE}: model", hardware_id=names.SIM_NODE,
+            message=phases, values=[KeyValue(key="sim_time", value=f"{sim_time:.3f}"),
+                                    KeyValue(key="cavitating", value=",".join(cavitating) or "none"),
+                                    KeyValue(key="active_faults", value=str(self.core.active_faults()))])
+        solver_values = [KeyValue(key="mode", value=self.mode), KeyValue(key="solver_steps", value=str(steps)),
+                         KeyValue(key="overruns", value=str(self._overruns))]
+        if cost:
+            solver_values.append(KeyValue(key="tick_cost_median_ms", value=f"{statistics.median(cost) * 1e3:.3f}"))
+        if lateness:
+            ordered = sorted(lateness)
+            solver_values += [KeyValue(key="lateness_median_ms", value=f"{statistics.median(ordered) * 1e3:.3f}"),
+                              KeyValue(key="lateness_p99_ms",
+                                       value=f"{ordered[int(0.99 * (len(ordered) - 1))] * 1e3:.3f}")]
+        solver = DiagnosticStatus(
+            level=DiagnosticStatus.WARN if self._overruns else DiagnosticStatus.OK,
+            name=f"{names.SIM_NODE}: timing", hardware_id=names.SIM_NODE,
+            message=f"{self._overruns} overrun tick(s)" if self._overruns else "on time", values=solver_values)
+        commands = extra or DiagnosticStatus(
+            level=DiagnosticStatus.OK, name=f"{names.SIM_NODE}: commands", hardware_id=names.SIM_NODE,
+            message=self._last_rejection or "no command rejected",
+            values=[KeyValue(key="rejected", value=str(self._rejected))])
+        array = DiagnosticArray(status=[model, solver, commands])
+        array.header.stamp = self._stamp()
+        self._diag_pub.publish(array)
+
+    def destroy_node(self) -> None:
+        """Stop the stepping thread, then the node."""
+        self._stop.set()
+        if self._thread is not None:
+            self._thread.join(timeout=5.0)
+        super().destroy_node()
+
+
+def main(args: list[str] | None = None) -> int:
+    """Console entry point (``ros2 run freefall_sim sim_node``, ``freefall node sim``)."""
+    rclpy.init(args=args)
+    try:
+        node = SimNode()
+    except StartupError as err:
+        print(f"freefall_sim: refusing to start: {err}", flush=True)
+        rclpy.try_shutdown()
+        return 2
+    try:
+        rclpy.spin(node)
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+    finally:
+        node.destroy_node()
+        rclpy.try_shutdown()
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

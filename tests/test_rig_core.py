@@ -1,0 +1,151 @@
+"""The sim node's logic without ROS: every fault acts as its failure would and on nothing else."""
+
+import functools
+
+import pytest
+from freefall_sim.model import Phase, load_nominal
+from freefall_sim.names import GEAR_IDS
+from freefall_sim.rig_core import (
+    ACTUATOR_LEAK,
+    CLEAR_ALL,
+    DOWNLOCK_SENSOR_FAIL,
+    FRICTION_INCREASE,
+    RESERVOIR_PRESSURE_LOSS,
+    RESTRICTOR_CLOG,
+    UPLOCK_JAM,
+    UPLOCK_SENSOR_FAIL,
+    CommandRejected,
+    Reset,
+    RigCore,
+    validate_fault,
+)
+
+NOSE, LEFT, RIGHT = GEAR_IDS
+TICK = 0.01
+
+
+@functools.lru_cache(maxsize=None)
+def run(faults: tuple = (), max_time: float = 30.0):
+    """Faults (gear_id, code, magnitude) one tick before a release of every gear; returns lock times (s after
+    release, None if not locked), the outputs at the end and the core."""
+    core = RigCore(load_nominal(), TICK)
+    for gear_id, code, magnitude in faults:
+        core.submit(validate_fault(gear_id, code, magnitude))
+    core.tick()
+    core.submit(core.validate_release(()))
+    release_time = core.time
+    locks = {}
+    sensor_history = []
+    while core.time < release_time + max_time and len(locks) < 3:
+        for lock in core.tick().locks:
+            locks[lock.gear_id] = lock.lock_time - release_time
+        sensor_history.append([(o.uplock_sensor, o.downlock_sensor, o.phase) for o in core.outputs()])
+        if all(g.faults.uplock_jammed or g.phase is Phase.DOWNLOCKED for g in core.simulation.system.gears) \
+                and core.time > release_time + 10:
+            break
+    return {g: locks.get(g) for g in GEAR_IDS}, core.outputs(), core, sensor_history
+
+
+def unchanged(times, gear_ids, rel=0.005):
+    baseline = run()[0]
+    for gear_id in gear_ids:
+        assert times[gear_id] == pytest.approx(baseline[gear_id], rel=rel), gear_id
+
+
+def test_restrictor_clog_slows_that_gear_only():
+    times, _, core, _ = run(((NOSE, RESTRICTOR_CLOG, 0.6),))
+    assert times[NOSE] > run()[0][NOSE] + 0.5
+    unchanged(times, (LEFT, RIGHT))
+    assert core.active_faults() == [RESTRICTOR_CLOG]
+
+
+def test_actuator_leak_bypasses_the_damper_of_that_gear_only():
+    times, _, _, _ = run(((LEFT, ACTUATOR_LEAK, 1e5),))
+    assert times[LEFT] < run()[0][LEFT] - 0.3  # fluid leaks past the piston instead of the restrictor
+    unchanged(times, (NOSE, RIGHT))
+
+
+def test_friction_increase_slows_that_gear_only():
+    times, _, _, _ = run(((RIGHT, FRICTION_INCREASE, 30.0),))
+    assert times[RIGHT] > run()[0][RIGHT] + 0.3
+    unchanged(times, (NOSE, LEFT))
+
+
+def test_uplock_jam_keeps_the_gear_stowed_and_the_others_fall():
+    times, outputs, _, _ = run(((NOSE, UPLOCK_JAM, 0.0),))
+    assert times[NOSE] is None
+    nose = outputs[GEAR_IDS.index(NOSE)]
+    assert nose.phase is Phase.UPLOCKED and nose.angle == 0.0 and nose.uplock_sensor
+    unchanged(times, (LEFT, RIGHT))
+
+
+def test_downlock_sensor_failure_changes_the_sensor_not_the_physics():
+    times, outputs, _, history = run(((LEFT, DOWNLOCK_SENSOR_FAIL, 0.0),))
+    assert times == run()[0]  # identical physics, to the last bit
+    left, right = outputs[GEAR_IDS.index(LEFT)], outputs[GEAR_IDS.index(RIGHT)]
+    assert left.phase is Phase.DOWNLOCKED and not left.downlock_sensor
+    assert right.downlock_sensor
+    assert not any(step[GEAR_IDS.index(LEFT)][1] for step in history)
+
+
+def test_uplock_sensor_failure_reports_false_while_stowed():
+    core = RigCore(load_nominal(), TICK)
+    core.submit(validate_fault(RIGHT, UPLOCK_SENSOR_FAIL, 0.0))
+    core.tick()
+    outputs = core.outputs()
+    assert outputs[GEAR_IDS.index(RIGHT)].phase is Phase.UPLOCKED
+    assert not outputs[GEAR_IDS.index(RIGHT)].uplock_sensor
+    assert outputs[GEAR_IDS.index(LEFT)].uplock_sensor
+    times, _, _, _ = run(((RIGHT, UPLOCK_SENSOR_FAIL, 0.0),))
+    assert times == run()[0]
+
+
+def test_reservoir_pressure_loss_drops_the_boundary_pressure_and_starves_the_refill():
+    times, _, core, _ = run((("", RESERVOIR_PRESSURE_LOSS, 1.0),))
+    system = core.simulation.system
+    assert system.reservoir_pressure == pytest.approx(system.ambient_pressure)
+    assert times != run()[0]
+    assert core.active_faults() == [RESERVOIR_PRESSURE_LOSS]
+
+
+def test_clear_all_and_reset_remove_faults():
+    core = RigCore(load_nominal(), TICK)
+    for fault in ((NOSE, UPLOCK_JAM, 0.0), (LEFT, RESTRICTOR_CLOG, 0.5), ("", RESERVOIR_PRESSURE_LOSS, 0.5)):
+        core.submit(validate_fault(*fault))
+    core.tick()
+    assert core.active_faults() == [UPLOCK_JAM, RESTRICTOR_CLOG, RESERVOIR_PRESSURE_LOSS]
+    core.submit(validate_fault(NOSE, CLEAR_ALL, 0.0))
+    core.tick()
+    assert core.active_faults() == [RESTRICTOR_CLOG, RESERVOIR_PRESSURE_LOSS]
+    core.submit(Reset())
+    core.tick()
+    assert core.active_faults() == []
+    assert core.simulation.system.reservoir_pressure == pytest.approx(load_nominal().number("reservoir.pressure"))
+
+
+@pytest.mark.parametrize(("gear_id", "code", "magnitude", "words"), [
+    ("nose_gear", 9, 0.0, "fault 9"),
+    ("tail", UPLOCK_JAM, 0.0, "gear_id 'tail'"),
+    ("nose_gear", RESTRICTOR_CLOG, 0.0, "(0, 1]"),
+    ("nose_gear", ACTUATOR_LEAK, 0.5, "[1, 1e+06]"),
+    ("nose_gear", FRICTION_INCREASE, float("nan"), "magnitude nan"),
+    ("nose_gear", RESERVOIR_PRESSURE_LOSS, 0.5, "gear_id must be empty"),
+    ("", RESERVOIR_PRESSURE_LOSS, 1.5, "[0, 1]"),
+])
+def test_bad_faults_are_rejected_by_field(gear_id, code, magnitude, words):
+    with pytest.raises(CommandRejected, match=None) as err:
+        validate_fault(gear_id, code, magnitude)
+    assert words in str(err.value)
+
+
+def test_releases_are_validated_against_queued_commands():
+    core = RigCore(load_nominal(), TICK)
+    core.submit(core.validate_release(["nose_gear"]))
+    with pytest.raises(CommandRejected, match="already released"):
+        core.validate_release(["nose_gear"])  # queued, not yet applied: still a double release
+    with pytest.raises(CommandRejected, match=r"gear_ids\[1\]"):
+        core.validate_release(["left_main_gear", "nose"])
+    with pytest.raises(CommandRejected, match="twice"):
+        core.validate_release(["left_main_gear", "left_main_gear"])
+    core.submit(Reset())
+    core.validate_release(["nose_gear"])  # a queued reset makes it releasable again

@@ -1,0 +1,295 @@
+"""freefall_sim as a real node (subprocess, launch-free): timing modes, commands, faults, parameters, fuzz."""
+
+import math
+import os
+import random
+import time
+from pathlib import Path
+
+import pytest
+from freefall_interfaces.msg import FaultCommand, FlightCondition, ReleaseCommand
+from freefall_rig.client import RigClient, stamp_seconds
+from freefall_sim import names
+from freefall_sim.model import FlightCondition as ModelFlight
+from freefall_sim.model import load_nominal, run_extension
+
+SIM_NODE = Path(os.environ["FREEFALL_ROOT"]) / "ros_ws/install/freefall_sim/lib/freefall_sim/sim_node"
+TICK = 0.01  # s at the default 100 Hz
+IN_TRANSIT, DOWNLOCKED, UPLOCKED = 1, 2, 0
+
+
+@pytest.fixture
+def start_sim(node_process, ros_domain):
+    """Factory: start freefall_sim with ROS parameters, and a client connected to it."""
+    clients = []
+
+    def start(mode: str = "fast", **params: object):
+        args = [f"mode:={mode}"] + [f"{k}:={v}" for k, v in params.items()]
+        argv = [str(SIM_NODE), "--ros-args"] + [a for arg in args for a in ("-p", arg)]
+        proc = node_process(argv, name="sim")
+        client = RigClient(ros_domain)
+        clients.append(client)
+        if mode == "lockstep":
+            client.wait_for(lambda: client.node.count_publishers(names.RIG_STATE) > 0, 20, "freefall_sim")
+            client.wait_for(lambda: client._release.get_subscription_count() > 0, 20, "command subscription")
+            client.step(1)
+        client.wait_for_sim(timeout=20)
+        return proc, client
+
+    yield start
+    for client in clients:
+        client.close()
+
+
+def soon(client: RigClient, delay: float) -> float:
+    """A sim time ``delay`` s after the last state received (fast mode runs ahead while a test sets up)."""
+    return stamp_seconds(client.latest().header.stamp) + delay
+
+
+def gear(state, gear_id: str):
+    return state.gears[names.GEAR_IDS.index(gear_id)]
+
+
+def extension_times(states) -> dict[str, float]:
+    """Release-to-lock time per gear from a state stream: first IN_TRANSIT stamp minus one tick is the
+    release tick; first DOWNLOCKED stamp bounds the lock from above by one tick."""
+    times = {}
+    for gear_id in names.GEAR_IDS:
+        moving = [s for s in states if gear(s, gear_id).phase == IN_TRANSIT]
+        locked = [s for s in states if gear(s, gear_id).phase == DOWNLOCKED]
+        if moving and locked:
+            release = stamp_seconds(moving[0].header.stamp) - TICK
+            times[gear_id] = stamp_seconds(locked[0].header.stamp) - release
+    return times
+
+
+def offline(**flight_changes: float) -> dict[str, float]:
+    params = load_nominal()
+    flight = ModelFlight(**{**ModelFlight.nominal(params).as_dict(), **flight_changes})
+    return {g: r.extension_time for g, r in run_extension(params, flight).gears.items()}
+
+
+def all_locked(state) -> bool:
+    return all(g.phase == DOWNLOCKED for g in state.gears)
+
+
+def test_release_locks_every_gear_at_the_offline_times(start_sim):
+    _, client = start_sim("fast")
+    release_at = soon(client, 1.0)
+    client.release(at=release_at)
+    client.wait_for_state(all_locked, 60, "all gears down-locked")
+    measured = extension_times(client.snapshot())
+    for gear_id, expected in offline().items():
+        # the lock happens inside the tick whose end-of-tick state first shows it
+        assert 0.0 <= measured[gear_id] - expected <= TICK + 1e-9, gear_id
+    release_stamp = stamp_seconds(next(s for s in client.snapshot() if s.gears[0].phase == IN_TRANSIT).header.stamp)
+    assert release_stamp >= release_at + TICK - 1e-6  # never before its stamp
+
+
+def test_stamped_commands_apply_exactly_at_their_sim_time(start_sim):
+    _, client = start_sim("lockstep")
+    now = stamp_seconds(client.latest().header.stamp)
+    client.set_flight_condition(roll=0.05, at=now + 0.30)
+    client.release(["nose_gear"], at=now + 0.50)
+    time.sleep(0.3)  # let both arrive; nothing moves without a step
+    client.step(100)
+    client.wait_for(lambda: stamp_seconds(client.latest().header.stamp) >= now + 1.0 - 1e-9, 10, "100 ticks")
+    states = client.snapshot()
+    rolled = next(s for s in states if s.flight_condition.roll != 0.0)
+    moving = next(s for s in states if s.gears[0].phase == IN_TRANSIT)
+    assert stamp_seconds(rolled.header.stamp) == pytest.approx(now + 0.30 + TICK, abs=1e-6)
+    assert stamp_seconds(moving.header.stamp) == pytest.approx(now + 0.50 + TICK, abs=1e-6)
+    assert gear(moving, "left_main_gear").phase == UPLOCKED
+
+
+def test_fast_mode_runs_far_faster_than_real_time(start_sim):
+    _, client = start_sim("fast")
+    first = client.latest()
+    client.release()
+    began = time.monotonic()
+    last = client.wait_for_state(all_locked, 60, "all gears down-locked")
+    wall = time.monotonic() - began
+    simulated = stamp_seconds(last.header.stamp) - stamp_seconds(first.header.stamp)
+    assert simulated > 8.0
+    assert wall < 0.5 * simulated
+
+
+def test_realtime_mode_tracks_the_wall_clock(start_sim):
+    _, client = start_sim("realtime")
+    client.release()
+    moving = client.wait_for_state(lambda s: s.gears[0].phase == IN_TRANSIT, 10, "release")
+    t_moving = time.monotonic()
+    locked = client.wait_for_state(all_locked, 30, "all gears down-locked")
+    wall = time.monotonic() - t_moving
+    # realtime stamps are the node's clock; the sim's own extension time is known offline
+    simulated = max(offline().values())
+    assert wall == pytest.approx(simulated, rel=0.02)
+    assert stamp_seconds(locked.header.stamp) - stamp_seconds(moving.header.stamp) == pytest.approx(simulated,
+                                                                                                   rel=0.02)
+
+
+@pytest.mark.parametrize("roll", [0.08, -0.08])
+def test_roll_before_release_separates_the_main_gears_mirrored(start_sim, roll):
+    _, client = start_sim("fast")
+    client.set_flight_condition(roll=roll, at=soon(client, 0.5))
+    client.release(at=soon(client, 1.0))
+    client.wait_for_state(all_locked, 60, "all gears down-locked")
+    times = extension_times(client.snapshot())
+    expected = offline(roll=roll)
+    upper, lower = ("left_main_gear", "right_main_gear") if roll > 0 else ("right_main_gear", "left_main_gear")
+    assert times[upper] - times[lower] > 0.5  # right wing down: the left gear climbs its last degrees
+    for gear_id in names.GEAR_IDS:
+        assert 0.0 <= times[gear_id] - expected[gear_id] <= TICK + 1e-9
+    assert client.latest().flight_condition.roll == pytest.approx(roll)
+
+
+def test_uplock_jam_holds_only_that_gear_and_reset_clears_it(start_sim):
+    _, client = start_sim("lockstep")
+    client.fault("nose_gear", FaultCommand.UPLOCK_JAM, at=soon(client, 0.2))
+    client.release(at=soon(client, 0.5))
+    time.sleep(0.3)
+    client.step(1000)
+    state = client.wait_for_state(lambda s: gear(s, "left_main_gear").phase == DOWNLOCKED, 20, "mains locked")
+    assert gear(state, "nose_gear").phase == UPLOCKED and gear(state, "nose_gear").angle == 0.0
+    assert gear(state, "nose_gear").uplock_sensor  # the jammed uplock is still made
+    assert list(state.active_faults) == [FaultCommand.UPLOCK_JAM]
+    mark = len(client.snapshot())
+    assert client.reset().success
+    after = client.wait_for_state(lambda s: all(g.phase == UPLOCKED for g in s.gears) and not s.active_faults,
+                                  10, "reset state", after=mark)
+    assert all(g.angle == 0.0 and g.uplock_sensor for g in after.gears)
+    client.release()
+    client.step(1000)
+    client.wait_for_state(all_locked, 20, "second extension locked")
+
+
+def test_downlock_sensor_failure_reports_false_while_locked(start_sim):
+    _, client = start_sim("lockstep")
+    client.fault("right_main_gear", FaultCommand.DOWNLOCK_SENSOR_FAIL, at=soon(client, 0.1))
+    client.release(at=soon(client, 0.2))
+    time.sleep(0.3)
+    client.step(1000)
+    state = client.wait_for_state(all_locked, 20, "all gears down-locked")
+    assert not gear(state, "right_main_gear").downlock_sensor
+    assert gear(state, "left_main_gear").downlock_sensor and gear(state, "nose_gear").downlock_sensor
+    times = extension_times(client.snapshot())
+    assert times["right_main_gear"] == pytest.approx(times["left_main_gear"])  # the physics is untouched
+
+
+def test_lockstep_advances_only_on_step(start_sim):
+    _, client = start_sim("lockstep")
+    before = client.latest()
+    time.sleep(0.3)
+    assert client.latest().header.stamp == before.header.stamp  # nothing moves without a step
+    response = client.step(50)
+    assert response.success
+    assert stamp_seconds(response.sim_time) == pytest.approx(stamp_seconds(before.header.stamp) + 50 * TICK)
+    client.release()
+    client.step(1000)
+    client.wait_for_state(all_locked, 10, "all gears down-locked")
+    measured = extension_times(client.snapshot())
+    for gear_id, expected in offline().items():  # the same physics as the other modes
+        assert 0.0 <= measured[gear_id] - expected <= TICK + 1e-9
+
+
+def test_bad_commands_are_rejected_by_name_and_change_nothing(start_sim):
+    _, client = start_sim("lockstep")
+    client.publish_raw(names.CMD_RELEASE, ReleaseCommand(gear_ids=["tail_gear"]))
+    bad_flight = FlightCondition(true_airspeed=float("nan"), normal_load_factor=1.0)
+    client.publish_raw(names.CMD_FLIGHT_CONDITION, bad_flight)
+    client.publish_raw(names.CMD_FAULT, FaultCommand(gear_id="nose_gear", fault=2, magnitude=7.0))
+    client.wait_for(lambda: sum("rejected" in s.message for d in client.diagnostics for s in d.status) >= 3, 10,
+                    "three rejections on /diagnostics")
+    messages = [s.message for d in client.diagnostics for s in d.status if "rejected" in s.message]
+    assert any("tail_gear" in m for m in messages)
+    assert any("true_airspeed" in m for m in messages)
+    assert any("magnitude 7" in m and "RESTRICTOR_CLOG" in m for m in messages)
+    client.step(5)
+    state = client.latest()
+    assert all(g.phase == UPLOCKED for g in state.gears) and not state.active_faults
+    assert state.flight_condition.true_airspeed == pytest.approx(90.0)
+    client.release(["nose_gear"])
+    client.step(2)
+    client.release(["nose_gear"])  # already released: rejected, the run goes on
+    client.wait_for(lambda: any("already released" in s.message for d in client.diagnostics for s in d.status),
+                    10, "double-release rejection")
+
+
+def test_parameters_change_when_physical_and_are_refused_otherwise(start_sim):
+    _, client = start_sim("lockstep")
+    result = client.set_parameters(names.SIM_NODE, **{"nose_gear.restrictor_retract_diameter": 2.8e-3})
+    assert result[0].successful  # hardware change while every gear is up-locked
+    client.release()
+    client.step(3)
+    result = client.set_parameters(names.SIM_NODE, **{"nose_gear.mass": 300.0})
+    assert not result[0].successful and "up-locked" in result[0].reason
+    result = client.set_parameters(names.SIM_NODE, **{"fluid.temperature": -90.0})
+    assert not result[0].successful  # the descriptor's range, in rclpy's words
+    assert "fluid.temperature" in result[0].reason and "-40" in result[0].reason and "70" in result[0].reason
+    result = client.set_parameters(names.SIM_NODE, **{"fluid.temperature": 10.0})
+    assert result[0].successful  # the reservoir temperature may drift during an extension
+    client.step(2)
+    assert client.latest().hydraulics.fluid_temperature == pytest.approx(10.0)
+
+
+def test_bad_start_parameter_is_refused_naming_it(node_process):
+    proc = node_process([str(SIM_NODE), "--ros-args", "-p", "fluid.temperature:=-99.0"], name="sim")
+    deadline = time.monotonic() + 20
+    while proc.is_running() and time.monotonic() < deadline:
+        time.sleep(0.05)
+    assert proc.returncode == 2
+    assert "fluid.temperature" in proc.log_text() and "[-40, 70] degC" in proc.log_text()
+
+
+def random_command(rng: random.Random):
+    """A random, often malformed, command message and its topic."""
+    def number() -> float:
+        return rng.choice([float("nan"), float("inf"), -float("inf"), 1e300, -1e300, 0.0, -1.0,
+                           rng.uniform(-1e3, 1e3), rng.uniform(0, 1)])
+
+    def gear_id() -> str:
+        return rng.choice(["", "nose_gear", "left_main_gear", "x", "NOSE_GEAR", "gear;drop", "a" * 32])
+    kind = rng.randrange(3)
+    if kind == 0:
+        return names.CMD_RELEASE, ReleaseCommand(gear_ids=[gear_id() for _ in range(rng.randrange(5))])
+    if kind == 1:
+        return names.CMD_FLIGHT_CONDITION, FlightCondition(
+            true_airspeed=number(), pressure_altitude=number(), roll=number(), pitch=number(),
+            angle_of_attack=number(), normal_load_factor=number())
+    return names.CMD_FAULT, FaultCommand(gear_id=gear_id(), fault=rng.randrange(256), magnitude=number())
+
+
+def test_fuzzed_commands_neither_crash_nor_corrupt_the_node(start_sim):
+    proc, client = start_sim("fast")
+    rng = random.Random(20261214)
+    for _ in range(3000):
+        client.publish_raw(*random_command(rng))
+    # One last, recognisable bad command per topic: once all three are rejected the fuzz has been digested.
+    client.publish_raw(names.CMD_RELEASE, ReleaseCommand(gear_ids=["end-of-fuzz"]))
+    client.publish_raw(names.CMD_FAULT, FaultCommand(gear_id="end-of-fuzz"))
+    client.publish_raw(names.CMD_FLIGHT_CONDITION, FlightCondition(roll=12345.0, normal_load_factor=1.0))
+
+    def digested() -> bool:
+        seen = " ".join(s.message for d in client.diagnostics for s in d.status)
+        return seen.count("end-of-fuzz") >= 2 and "roll = 12345" in seen
+    client.wait_for(digested, 30, "the end-of-fuzz markers rejected")
+    assert proc.is_running()
+    state = client.latest()
+    for g in state.gears:
+        assert math.isfinite(g.angle) and 0.0 <= g.angle <= math.pi / 2 + 1e-9
+        assert math.isfinite(g.kinetic_energy) and g.kinetic_energy >= 0.0
+    flight = state.flight_condition
+    assert all(math.isfinite(getattr(flight, f)) for f in ("true_airspeed", "pressure_altitude", "roll", "pitch",
+                                                           "angle_of_attack", "normal_load_factor"))
+    # after a reset the node still flies a nominal extension exactly
+    assert client.reset().success
+    client.set_flight_condition(true_airspeed=90.0, pressure_altitude=1524.0, roll=0.0, pitch=0.0698,
+                                angle_of_attack=0.0698, normal_load_factor=1.0)
+    start = len(client.snapshot())
+    client.wait_for(lambda: len(client.snapshot()) > start + 5, 10, "states")
+    mark = len(client.snapshot())
+    client.release()
+    client.wait_for_state(all_locked, 60, "all gears down-locked", after=mark)
+    measured = extension_times(client.snapshot()[mark:])
+    for gear_id, expected in offline().items():
+        assert 0.0 <= measured[gear_id] - expected <= TICK + 1e-9
