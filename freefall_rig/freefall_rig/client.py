@@ -51,6 +51,7 @@ class RigClient:
 
         self._lock = threading.Lock()
         self.states: list = []
+        self.state_arrivals: list[float] = []  # time.monotonic() at which each state arrived
         self.diagnostics: list = []
         self.indications: list = []
         self.lock_events: list = []
@@ -63,7 +64,7 @@ class RigClient:
         self._flight = node.create_publisher(FlightCondition, names.CMD_FLIGHT_CONDITION, 10)
         self._fault = node.create_publisher(FaultCommand, names.CMD_FAULT, 10)
         depth = 10_000  # keep everything a fast-mode run sends while the test thread looks elsewhere
-        node.create_subscription(RigState, names.RIG_STATE, self._keep(self.states), depth)
+        node.create_subscription(RigState, names.RIG_STATE, self._on_state, depth)
         node.create_subscription(DiagnosticArray, names.DIAGNOSTICS, self._keep(self.diagnostics), depth)
         node.create_subscription(GearIndication, names.INDICATION, self._keep(self.indications), depth)
         node.create_subscription(LockEvent, names.LOCK_EVENTS, self._keep(self.lock_events), depth)
@@ -80,6 +81,11 @@ class RigClient:
             with self._lock:
                 store.append(msg)
         return callback
+
+    def _on_state(self, msg: object) -> None:
+        with self._lock:
+            self.states.append(msg)
+            self.state_arrivals.append(time.monotonic())
 
     def _spin(self) -> None:
         import contextlib

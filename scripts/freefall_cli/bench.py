@@ -14,7 +14,7 @@ import sys
 
 def register(subparsers: argparse._SubParsersAction) -> None:
     """Add the subcommand."""
-    p = subparsers.add_parser("bench", help="run a benchmark (model)",
+    p = subparsers.add_parser("bench", help="run a benchmark (model, node)",
                               description="Run a benchmark and print its figures (medians of repeated runs).")
     p.add_argument("target", choices=sorted(BENCHMARKS), help="what to measure")
     p.add_argument("--repeat", type=int, default=5, help="runs per case (default 5)")
@@ -73,4 +73,95 @@ def bench_model(repeat: int) -> dict:
     return figures
 
 
-BENCHMARKS = {"model": bench_model}
+def _start_sim(mode: str, lease, log_dir) -> tuple:  # noqa: ANN001 - DomainLease, Path
+    from freefall_cli.node import executable
+    from freefall_rig.client import RigClient
+    from freefall_rig.launching import NodeProcess
+
+    proc = NodeProcess([executable("sim"), "--ros-args", "-p", f"mode:={mode}"], domain_id=lease.domain_id,
+                       log_path=log_dir / f"sim_{mode}.log").start()
+    client = RigClient(lease.domain_id, name="bench_client")
+    client.wait_for_sim(timeout=30)
+    return proc, client
+
+
+def _diagnostic(client, key: str) -> float | None:  # noqa: ANN001 - RigClient
+    for array in reversed(client.diagnostics):
+        for status in array.status:
+            for kv in status.values:
+                if kv.key == key:
+                    return float(kv.value)
+    return None
+
+
+def bench_node(repeat: int) -> dict:
+    """freefall_sim at 100 Hz: realtime tick lateness, CPU share, command-to-effect latency; fast-mode speed."""
+    import random
+    import tempfile
+    import time
+    from pathlib import Path
+
+    import psutil
+    from freefall_rig.client import stamp_seconds
+    from freefall_rig.launching import lease_domain
+
+    figures: dict = {"targets": {"lateness_p99_ms": 2.0, "cpu_share_percent": 25.0,
+                                 "command_latency_ms": "one tick (10 ms) + 2 ms"}}
+    log_dir = Path(tempfile.mkdtemp(prefix="freefall-bench-"))
+    print(f"freefall bench node: freefall_sim at 100 Hz (logs in {log_dir})")
+    with lease_domain() as lease:
+        proc, client = _start_sim("realtime", lease, log_dir)
+        try:
+            latencies = []
+            rng = random.Random(1)
+            for _ in range(max(repeat, 3) * 8):
+                client.reset()
+                time.sleep(rng.uniform(0.02, 0.03))  # a release arrives at any phase of the tick, not right after one
+                mark = len(client.snapshot())
+                sent = time.monotonic()
+                client.release(["nose_gear"])
+                moving = client.wait_for_state(lambda s: s.gears[0].phase == 1, 5, "IN_TRANSIT", after=mark)
+                arrived = client.state_arrivals[client.states.index(moving, mark)]
+                latencies.append((arrived - sent) * 1e3)
+            client.reset()
+            node = psutil.Process(proc.pid)
+            cpu_before, wall_before = node.cpu_times(), time.monotonic()
+            client.release()
+            client.wait_for_state(lambda s: all(g.phase == 2 for g in s.gears), 30, "all gears down-locked")
+            cpu_after, wall = node.cpu_times(), time.monotonic() - wall_before
+            cpu = (cpu_after.user + cpu_after.system - cpu_before.user - cpu_before.system) / wall * 100
+            client.wait_for(lambda: _diagnostic(client, "lateness_p99_ms") is not None, 5, "timing diagnostics")
+            time.sleep(1.2)  # the next diagnostics cover the whole extension's ticks
+            median_late, p99_late = _diagnostic(client, "lateness_median_ms"), _diagnostic(client, "lateness_p99_ms")
+            overruns = _diagnostic(client, "overruns")
+        finally:
+            client.close()
+            proc.stop()
+        latencies.sort()
+        realtime = {"lateness_median_ms": median_late, "lateness_p99_ms": p99_late, "overruns": overruns,
+                    "cpu_share_percent": cpu, "command_latency_median_ms": statistics.median(latencies),
+                    "command_latency_max_ms": latencies[-1], "command_latency_samples": len(latencies)}
+        proc, client = _start_sim("fast", lease, log_dir)
+        try:
+            first = client.latest()
+            began = time.monotonic()
+            client.release()
+            last = client.wait_for_state(lambda s: all(g.phase == 2 for g in s.gears), 60, "all gears down-locked")
+            wall = time.monotonic() - began
+            simulated = stamp_seconds(last.header.stamp) - stamp_seconds(first.header.stamp)
+        finally:
+            client.close()
+            proc.stop()
+    fast = {"simulated_s": simulated, "wall_s": wall, "sim_seconds_per_wall_second": simulated / wall}
+    figures.update(realtime=realtime, fast=fast)
+    print(f"realtime: tick lateness median {median_late:.3f} ms, p99 {p99_late:.3f} ms (target < 2 ms), "
+          f"{overruns:.0f} overruns")
+    print(f"realtime: CPU {cpu:.1f}% of one core during an extension (target < 25%)")
+    print(f"realtime: release -> first IN_TRANSIT state: median {realtime['command_latency_median_ms']:.1f} ms, "
+          f"max {latencies[-1]:.1f} ms over {len(latencies)} (target < 12 ms)")
+    print(f"fast: {simulated:.2f} s simulated in {wall:.2f} s wall = {fast['sim_seconds_per_wall_second']:.1f} "
+          "sim s per wall s")
+    return figures
+
+
+BENCHMARKS = {"model": bench_model, "node": bench_node}
