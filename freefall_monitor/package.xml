@@ -15,6 +15,8 @@
   <exec_depend>sensor_msgs</exec_depend>
   <exec_depend>rosgraph_msgs</exec_depend>
   <exec_depend>diagnostic_msgs</exec_depend>
+  <exec_depend>rcl_interfaces</exec_depend>
+  <exec_depend>ament_index_python</exec_depend>
   <exec_depend>python3-yaml</exec_depend>
   <!-- rosbags (pure-Python rosbag2 reader/writer) has no rosdep key; setup/ installs it from PyPI. -->
 

@@ -17,5 +17,5 @@ setup(
     maintainer_email="freefall-rig@example.com",
     description="Down-lock energy and timing checks, gear indication and rosbag2 recording for the freefall rig.",
     license="Apache-2.0",
-    entry_points={"console_scripts": []},
+    entry_points={"console_scripts": ["monitor_node = freefall_monitor.monitor_node:main"]},
 )

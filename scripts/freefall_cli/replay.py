@@ -1,0 +1,131 @@
+"""``freefall replay BAG`` and ``freefall bag info|recover BAG``: analyse and repair recordings."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from pathlib import Path
+
+from freefall_cli.common import CliError
+
+
+def register(subparsers: argparse._SubParsersAction) -> None:
+    """Add the subcommands."""
+    p = subparsers.add_parser(
+        "replay", help="recompute the monitor's verdict from a recorded bag",
+        description="Feed a recording (a bag directory, or a recording directory of bag parts) through the "
+                    "monitor's checks, with the limits the recording monitor used, and print the verdict.")
+    p.add_argument("bag", metavar="BAG")
+    p.add_argument("--json", action="store_true", help="print JSON (per-gear shape as freefall simulate)")
+    p.add_argument("--plot", metavar="DIR", help="write PNG plots (angles, velocities, energies with limits, "
+                   "pressures)")
+    p.set_defaults(handler=run_replay)
+    b = subparsers.add_parser("bag", help="bag info / recover", description="Inspect or repair a recording.")
+    sub = b.add_subparsers(dest="bag_command", metavar="ACTION", required=True)
+    info = sub.add_parser("info", help="topics, counts, duration, storage")
+    info.add_argument("bag", metavar="BAG")
+    info.add_argument("--json", action="store_true")
+    info.set_defaults(handler=run_info)
+    recover = sub.add_parser("recover", help="make a bag whose writer was killed open again")
+    recover.add_argument("bag", metavar="BAG")
+    recover.set_defaults(handler=run_recover)
+
+
+def _existing(path: str) -> Path:
+    bag = Path(path)
+    if not bag.exists():
+        raise CliError(f"{path}: no such bag or recording")
+    return bag
+
+
+def replay_document(bag: Path) -> tuple[dict, object]:
+    """The replay's JSON document and the Replay itself."""
+    from freefall_monitor.replay import replay
+
+    result = replay(bag)
+    if not result.reports:
+        raise CliError(f"{bag}: no completed extension in the recording ({result.states} states)")
+    report = result.reports[-1]
+    document = {
+        "gears": {v.gear_id: v.summary() for v in report.verdicts},
+        "report": {"passed": report.passed, "failed_gear_ids": report.failed_gear_ids, "summary": report.summary},
+        "indication_messages": result.indication_messages,
+        "extensions": len(result.reports),
+        "recorded_report": None if not result.recorded_reports else {
+            "passed": result.recorded_reports[-1].passed,
+            "failed_gear_ids": list(result.recorded_reports[-1].failed_gear_ids),
+            "summary": result.recorded_reports[-1].summary},
+        "states": result.states,
+    }
+    return document, result
+
+
+def run_replay(args: argparse.Namespace) -> int:
+    """Print the recomputed verdict; 0 if it passed, 1 if not."""
+    from freefall_monitor.recorder import ReaderError
+
+    bag = _existing(args.bag)
+    try:
+        document, result = replay_document(bag)
+    except ReaderError as err:
+        raise CliError(f"{bag}: cannot read ({err}); if its writer was killed, run: freefall bag recover "
+                       f"{bag}") from None
+    if args.plot:
+        from freefall_cli.plots import plot_series
+        from freefall_monitor.replay import recorded_limits
+        from freefall_monitor.checks import DEFAULT_LIMITS
+
+        report = result.reports[-1]
+        origin = min(v.release_time for v in report.verdicts)
+        series = dict(result.series)
+        series["time"] = [t - origin for t in series["time"]]
+        limits = recorded_limits(bag) or DEFAULT_LIMITS
+        locks = {v.gear_id: v.lock_time - origin for v in report.verdicts if v.locked}
+        document["plots"] = [str(p) for p in plot_series(
+            series, Path(args.plot), lock_times=locks,
+            energy_limits={g: (lim.lock_energy_min, lim.lock_energy_max) for g, lim in limits.items()})]
+    if args.json:
+        json.dump(document, sys.stdout, indent=2)
+        print()
+    else:
+        print(document["report"]["summary"])
+        for gear_id, gear in document["gears"].items():
+            print(f"  {gear_id:<16} {gear['detail']}")
+        if document["indication_messages"]:
+            print(f"indication messages seen: {', '.join(document['indication_messages'])}")
+        for path in document.get("plots", []):
+            print(f"plot: {path}")
+    return 0 if document["report"]["passed"] else 1
+
+
+def run_info(args: argparse.Namespace) -> int:
+    """Print topics, counts, duration and storage."""
+    from freefall_monitor.recorder import ReaderError, bag_info
+
+    bag = _existing(args.bag)
+    try:
+        info = bag_info(bag)
+    except ReaderError as err:
+        raise CliError(f"{bag}: cannot read ({err}); try: freefall bag recover {bag}") from None
+    if args.json:
+        json.dump(info, sys.stdout, indent=2)
+        print()
+        return 0
+    print(f"{info['path']}: {info['parts']} part(s), storage {', '.join(info['storage'])}, "
+          f"{info['duration']:.2f} s, {info['messages']} messages")
+    for topic, entry in sorted(info["topics"].items()):
+        print(f"  {topic:<34} {entry['type']:<40} {entry['count']:>8}")
+    return 0
+
+
+def run_recover(args: argparse.Namespace) -> int:
+    """Recover every part of a recording that needs it."""
+    from freefall_monitor.recorder import parts_of, recover
+
+    bag = _existing(args.bag)
+    for part in parts_of(bag):
+        done = recover(part)
+        print(f"{done['path']}: {'recovered' if done['recovered'] else 'opens already'}, "
+              f"{done['messages']} messages")
+    return 0

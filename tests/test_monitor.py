@@ -1,0 +1,207 @@
+"""freefall_monitor with freefall_sim (subprocesses, launch-free): verdicts, indication, watchdog, bags."""
+
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+from freefall_interfaces.msg import FaultCommand
+from freefall_interfaces.srv import Record
+from freefall_rig.client import RigClient, stamp_seconds
+from freefall_sim import names
+
+ROOT = Path(os.environ["FREEFALL_ROOT"])
+SIM = ROOT / "ros_ws/install/freefall_sim/lib/freefall_sim/sim_node"
+MONITOR = ROOT / "ros_ws/install/freefall_monitor/lib/freefall_monitor/monitor_node"
+TICK = 0.01
+
+
+def ros_args(**params: object) -> list[str]:
+    out = ["--ros-args"]
+    for key, value in params.items():
+        out += ["-p", f"{key}:={value}"]
+    return out
+
+
+@pytest.fixture
+def rig(node_process, ros_domain, tmp_path):
+    """Factory: start monitor (recording into tmp_path/bag) and sim; returns (sim, monitor, client, bag)."""
+    clients = []
+
+    def start(sim_mode: str = "fast", monitor_params: dict | None = None, sim_params: dict | None = None):
+        bag = tmp_path / "bag"
+        monitor = node_process([str(MONITOR), *ros_args(bag_dir=str(tmp_path), **(monitor_params or {}))],
+                               name="monitor")
+        client = RigClient(ros_domain)
+        clients.append(client)
+        client.wait_for(lambda: client.node.count_publishers(names.INDICATION) > 0, 20, "freefall_monitor")
+        assert client.call(Record, names.RECORD, Record.Request(path=str(bag), start=True)).success
+        sim = node_process([str(SIM), *ros_args(mode=sim_mode, **(sim_params or {}))], name="sim")
+        client.wait_for_sim(20)
+        # the monitor publishes its indication once it has seen a state: from then on it follows the sim
+        client.wait_for(lambda: client.indications, 20, "the monitor's first indication")
+        return sim, monitor, client, bag
+
+    yield start
+    for client in clients:
+        client.close()
+
+
+def replay_json(bag: Path) -> dict:
+    import json
+    result = subprocess.run([sys.executable, "-m", "freefall_cli", "replay", str(bag), "--json"], capture_output=True,
+                            text=True, timeout=120)
+    assert result.returncode in (0, 1), result.stderr
+    return json.loads(result.stdout)
+
+
+def ns(stamp) -> int:
+    return stamp.sec * 1_000_000_000 + stamp.nanosec
+
+
+def all_locked(state) -> bool:
+    return all(g.phase == 2 for g in state.gears)
+
+
+def test_live_verdict_and_replay_of_its_bag_agree_exactly(rig):
+    sim, monitor, client, bag = rig("fast")
+    client.release()
+    client.wait_for(lambda: client.reports, 60, "the monitor's report")
+    live = client.reports[-1]
+    assert live.passed, live.summary
+    assert [e.gear_id for e in live.events] == list(names.GEAR_IDS)
+    time.sleep(1.5)  # one more diagnostics round (limits) into the bag
+    monitor.stop()
+    replayed = replay_json(bag)
+    assert replayed["report"]["passed"] == live.passed
+    assert replayed["report"]["summary"] == live.summary
+    for event in live.events:
+        gear = replayed["gears"][event.gear_id]
+        assert gear["extension_time"] == event.extension_time
+        assert gear["kinetic_energy_at_lock"] == event.kinetic_energy_at_lock
+        assert gear["detail"] == event.detail
+    assert replayed["recorded_report"]["summary"] == live.summary
+    # and the times are the model's (tick resolution)
+    assert live.events[0].extension_time == pytest.approx(6.848, abs=TICK + 1e-3)
+
+
+def test_bag_opens_with_an_independent_reader_and_holds_every_tick(rig):
+    from mcap.reader import make_reader
+    from mcap_ros2.decoder import DecoderFactory
+
+    sim, monitor, client, bag = rig("fast")
+    client.release()
+    client.wait_for(lambda: client.reports, 60, "the monitor's report")
+    time.sleep(0.5)
+    monitor.stop()
+    files = sorted(bag.glob("*/*.mcap"))
+    assert files
+    counts: dict[str, int] = {}
+    stamps = []
+    for file in files:
+        with file.open("rb") as handle:
+            reader = make_reader(handle, decoder_factories=[DecoderFactory()])
+            for schema, channel, message, decoded in reader.iter_decoded_messages():
+                counts[channel.topic] = counts.get(channel.topic, 0) + 1
+                if channel.topic == names.RIG_STATE:
+                    stamps.append(stamp_seconds(decoded.header.stamp))
+                    assert len(decoded.gears) == 3
+    for topic in (names.RIG_STATE, names.JOINT_STATES, names.CLOCK, names.DIAGNOSTICS, names.CMD_RELEASE,
+                  names.LOCK_EVENTS, names.REPORT, names.INDICATION):
+        assert counts.get(topic, 0) > 0, topic
+    # one state per 10 ms tick over the recorded span, none missing, and one /joint_states and /clock each
+    span = round((stamps[-1] - stamps[0]) / TICK) + 1
+    assert counts[names.RIG_STATE] == span
+    assert all(abs(b - a - TICK) < 1e-6 for a, b in zip(stamps, stamps[1:]))
+    # /joint_states and /clock come with every state (the stop may cut the last tick's trio)
+    assert abs(counts[names.JOINT_STATES] - counts[names.RIG_STATE]) <= 1
+    assert abs(counts[names.CLOCK] - counts[names.RIG_STATE]) <= 1
+    assert counts[names.LOCK_EVENTS] == 3 and counts[names.REPORT] == 1
+
+
+def test_limits_a_gear_cannot_meet_fail_with_the_reason(rig):
+    _, _, client, _ = rig("fast", monitor_params={"lock_energy_max": "[100.0, 100.0, 5.0]",
+                                                  "max_extension_time": "[5.0, 15.0, 15.0]"})
+    client.release()
+    client.wait_for(lambda: client.reports, 60, "the monitor's report")
+    report = client.reports[-1]
+    assert not report.passed
+    assert list(report.failed_gear_ids) == ["nose_gear", "right_main_gear"]
+    events = {e.gear_id: e for e in report.events}
+    assert not events["nose_gear"].time_ok and events["nose_gear"].detail == "not down-locked within 5 s"
+    assert not events["right_main_gear"].energy_ok and "above 5 J" in events["right_main_gear"].detail
+    assert events["left_main_gear"].time_ok and events["left_main_gear"].energy_ok
+
+
+def test_downlock_sensor_failure_shows_gear_disagree(rig):
+    _, _, client, _ = rig("fast", monitor_params={"disagree_time": 1.0})
+    client.fault("left_main_gear", FaultCommand.DOWNLOCK_SENSOR_FAIL)
+    time.sleep(0.2)
+    client.release()
+    client.wait_for(lambda: any("GEAR DISAGREE" in i.messages for i in client.indications), 60, "GEAR DISAGREE")
+    indication = next(i for i in client.indications if "GEAR DISAGREE" in i.messages)
+    assert list(indication.lights)[1] == 1  # the left main gear's light is red ...
+    assert list(indication.lights)[2] == 2  # ... the right one green
+    assert client.reports[-1].passed if client.reports else True  # the physics passed; only the sensor failed
+
+
+def test_uplock_jam_shows_gear_not_down(rig):
+    _, _, client, _ = rig("fast", monitor_params={"max_extension_time": "[3.0, 15.0, 15.0]"})
+    client.fault("nose_gear", FaultCommand.UPLOCK_JAM)
+    time.sleep(0.2)
+    client.release()
+    client.wait_for(lambda: any("GEAR NOT DOWN" in i.messages for i in client.indications), 60, "GEAR NOT DOWN")
+    client.wait_for(lambda: client.reports, 60, "the report")
+    report = client.reports[-1]
+    assert "nose_gear" in report.failed_gear_ids
+    assert "not down-locked" in {e.gear_id: e for e in report.events}["nose_gear"].detail
+
+
+def test_watchdog_trips_when_the_sim_stops_and_clears_when_it_returns(rig, node_process):
+    sim, _, client, _ = rig("fast", monitor_params={"stale_timeout": 0.5})
+    sim.stop()
+
+    def stale() -> bool:
+        return any(s.level == b"\x02" or s.level == 2 for d in client.diagnostics for s in d.status
+                   if s.name.endswith("watchdog")) and any("GEAR DATA STALE" in i.messages for i in client.indications)
+    client.wait_for(stale, 15, "watchdog ERROR and GEAR DATA STALE")
+    mark = len(client.indications)
+    node_process([str(SIM), *ros_args(mode="fast")], name="sim2")
+    client.wait_for(lambda: any("GEAR DATA STALE" not in i.messages for i in client.indications[mark:]), 20,
+                    "indication without GEAR DATA STALE")
+
+
+def test_sigkill_mid_recording_loses_at_most_the_last_second(rig):
+    from mcap.reader import make_reader
+    from rosbags.rosbag2 import Reader
+
+    sim, monitor, client, bag = rig("realtime")
+    client.release()
+    time.sleep(4.0)
+    killed_at = time.monotonic()
+    monitor.send_signal(signal.SIGKILL)
+    time.sleep(0.3)
+    with client._lock:
+        old_enough = [ns(s.header.stamp) for s, t in zip(client.states, client.state_arrivals) if t < killed_at - 1.0]
+    result = subprocess.run([sys.executable, "-m", "freefall_cli", "bag", "recover", str(bag)], capture_output=True,
+                            text=True, timeout=60)
+    assert result.returncode == 0, result.stderr
+    assert "recovered" in result.stdout
+    part = sorted(p for p in bag.iterdir() if p.is_dir())[-1]
+    with Reader(part) as reader:
+        connection = [c for c in reader.connections if c.topic == names.RIG_STATE]
+        from freefall_monitor.bag import rig_typestore
+        store = rig_typestore()
+        recorded = {ns(store.deserialize_cdr(d, c.msgtype).header.stamp)
+                    for c, _, d in reader.messages(connections=connection)}
+        total = reader.message_count
+    with (part / f"{part.name}.mcap").open("rb") as handle:
+        assert sum(1 for _ in make_reader(handle).iter_messages()) == total
+    # from the first state the monitor recorded (the client may have seen a few before the monitor's
+    # subscription matched) to one second before the kill, nothing is missing
+    old_enough = [t for t in old_enough if t >= min(recorded)]
+    missing = [t for t in old_enough if t not in recorded]
+    assert len(old_enough) > 200 and not missing
