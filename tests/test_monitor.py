@@ -27,7 +27,7 @@ def ros_args(**params: object) -> list[str]:
 
 
 @pytest.fixture
-def rig(node_process, ros_domain, tmp_path):
+def nodes(node_process, ros_domain, tmp_path):
     """Factory: start monitor (recording into tmp_path/bag) and sim; returns (sim, monitor, client, bag)."""
     clients = []
 
@@ -66,8 +66,8 @@ def all_locked(state) -> bool:
     return all(g.phase == 2 for g in state.gears)
 
 
-def test_live_verdict_and_replay_of_its_bag_agree_exactly(rig):
-    sim, monitor, client, bag = rig("fast")
+def test_live_verdict_and_replay_of_its_bag_agree_exactly(nodes):
+    sim, monitor, client, bag = nodes("fast")
     client.release()
     client.wait_for(lambda: client.reports, 60, "the monitor's report")
     live = client.reports[-1]
@@ -88,11 +88,11 @@ def test_live_verdict_and_replay_of_its_bag_agree_exactly(rig):
     assert live.events[0].extension_time == pytest.approx(6.848, abs=TICK + 1e-3)
 
 
-def test_bag_opens_with_an_independent_reader_and_holds_every_tick(rig):
+def test_bag_opens_with_an_independent_reader_and_holds_every_tick(nodes):
     from mcap.reader import make_reader
     from mcap_ros2.decoder import DecoderFactory
 
-    sim, monitor, client, bag = rig("fast")
+    sim, monitor, client, bag = nodes("fast")
     client.release()
     client.wait_for(lambda: client.reports, 60, "the monitor's report")
     time.sleep(0.5)
@@ -122,8 +122,8 @@ def test_bag_opens_with_an_independent_reader_and_holds_every_tick(rig):
     assert counts[names.LOCK_EVENTS] == 3 and counts[names.REPORT] == 1
 
 
-def test_limits_a_gear_cannot_meet_fail_with_the_reason(rig):
-    _, _, client, _ = rig("fast", monitor_params={"lock_energy_max": "[100.0, 100.0, 5.0]",
+def test_limits_a_gear_cannot_meet_fail_with_the_reason(nodes):
+    _, _, client, _ = nodes("fast", monitor_params={"lock_energy_max": "[100.0, 100.0, 5.0]",
                                                   "max_extension_time": "[5.0, 15.0, 15.0]"})
     client.release()
     client.wait_for(lambda: client.reports, 60, "the monitor's report")
@@ -136,8 +136,8 @@ def test_limits_a_gear_cannot_meet_fail_with_the_reason(rig):
     assert events["left_main_gear"].time_ok and events["left_main_gear"].energy_ok
 
 
-def test_downlock_sensor_failure_shows_gear_disagree(rig):
-    _, _, client, _ = rig("fast", monitor_params={"disagree_time": 1.0})
+def test_downlock_sensor_failure_shows_gear_disagree(nodes):
+    _, _, client, _ = nodes("fast", monitor_params={"disagree_time": 1.0})
     client.fault("left_main_gear", FaultCommand.DOWNLOCK_SENSOR_FAIL)
     time.sleep(0.2)
     client.release()
@@ -148,8 +148,8 @@ def test_downlock_sensor_failure_shows_gear_disagree(rig):
     assert client.reports[-1].passed if client.reports else True  # the physics passed; only the sensor failed
 
 
-def test_uplock_jam_shows_gear_not_down(rig):
-    _, _, client, _ = rig("fast", monitor_params={"max_extension_time": "[3.0, 15.0, 15.0]"})
+def test_uplock_jam_shows_gear_not_down(nodes):
+    _, _, client, _ = nodes("fast", monitor_params={"max_extension_time": "[3.0, 15.0, 15.0]"})
     client.fault("nose_gear", FaultCommand.UPLOCK_JAM)
     time.sleep(0.2)
     client.release()
@@ -160,8 +160,8 @@ def test_uplock_jam_shows_gear_not_down(rig):
     assert "not down-locked" in {e.gear_id: e for e in report.events}["nose_gear"].detail
 
 
-def test_watchdog_trips_when_the_sim_stops_and_clears_when_it_returns(rig, node_process):
-    sim, _, client, _ = rig("fast", monitor_params={"stale_timeout": 0.5})
+def test_watchdog_trips_when_the_sim_stops_and_clears_when_it_returns(nodes, node_process):
+    sim, _, client, _ = nodes("fast", monitor_params={"stale_timeout": 0.5})
     sim.stop()
 
     def stale() -> bool:
@@ -174,11 +174,11 @@ def test_watchdog_trips_when_the_sim_stops_and_clears_when_it_returns(rig, node_
                     "indication without GEAR DATA STALE")
 
 
-def test_sigkill_mid_recording_loses_at_most_the_last_second(rig):
+def test_sigkill_mid_recording_loses_at_most_the_last_second(nodes):
     from mcap.reader import make_reader
     from rosbags.rosbag2 import Reader
 
-    sim, monitor, client, bag = rig("realtime")
+    sim, monitor, client, bag = nodes("realtime")
     client.release()
     time.sleep(4.0)
     killed_at = time.monotonic()

@@ -108,3 +108,28 @@ def pytest_report_header(config: pytest.Config) -> str:
     """Say which DDS profile and RMW the run uses."""
     return (f"freefall rig: RMW {os.environ.get('RMW_IMPLEMENTATION', '?')}, DDS profile "
             f"{os.environ.get('FASTRTPS_DEFAULT_PROFILES_FILE', 'NONE (not loopback-only!)')}")
+
+
+@pytest.fixture
+def rig_factory(tmp_path: Path) -> Iterator[Callable[..., object]]:
+    """Factory: ``start(mode="fast", **Rig options)`` starts a :class:`freefall_rig.rig.Rig` recording into
+    ``tmp_path``; every rig it started is stopped after the test, pass or fail."""
+    from freefall_rig.rig import Rig
+
+    started: list = []
+
+    def start(mode: str = "fast", **options: object) -> object:
+        options.setdefault("bag_dir", tmp_path / f"bag{len(started)}")
+        rig = Rig(mode, **options)
+        started.append(rig)
+        return rig.start()
+
+    yield start
+    for rig in reversed(started):
+        rig.stop()
+
+
+@pytest.fixture
+def rig(rig_factory: Callable[..., object]) -> object:
+    """A started rig in fast mode (both nodes on a private domain, recording into the test's tmp_path)."""
+    return rig_factory("fast")

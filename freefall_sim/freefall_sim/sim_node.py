@@ -302,7 +302,7 @@ class SimNode(Node):
     def _tick(self, publish: bool = True) -> None:
         began = time.perf_counter()
         with self._lock:
-            now = self.core.time
+            now = self._now()
             while self._scheduled and self._scheduled[0][0] <= now + 1e-12:
                 self.core.submit(self._scheduled.pop(0)[2])
             result = self.core.tick()

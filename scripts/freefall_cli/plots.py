@@ -41,6 +41,8 @@ def plot_series(series: Mapping[str, Sequence[float]], out_dir: Path, *,
     time = series["time"]
     written = []
     for stem, title, ylabel, curves in FIGURES:
+        if not any(f"{g}.{q}" in series for g in GEAR_IDS for q, _, _ in curves):
+            continue  # e.g. a bag holds no line flows
         fig, ax = plt.subplots(figsize=(8, 4.5), dpi=110)
         for gear_id in GEAR_IDS:
             for quantity, scale, style in curves:

@@ -1,0 +1,253 @@
+"""The launch-free rig: ``freefall_sim`` and ``freefall_monitor`` on a private ROS domain, driven from Python.
+
+Example (a user's own test)::
+
+    from freefall_rig.rig import Rig
+
+    with Rig(mode="fast") as rig:
+        rig.set_flight_condition(roll=0.05)
+        rig.release()
+        report = rig.wait_report()
+        assert report.passed, report.summary
+
+The nodes run as subprocesses (``in_process=True`` runs them in this process instead), on a ROS domain leased
+for this rig alone and the loopback DDS profile of the environment. Leaving the ``with`` block, an exception,
+Ctrl-C or SIGTERM all stop the nodes and close the bag (the monitor closes it on SIGINT).
+"""
+
+from __future__ import annotations
+
+import contextlib
+import os
+import signal
+import tempfile
+import time
+from collections.abc import Sequence
+from pathlib import Path
+
+from freefall_rig.client import RigClient, stamp_seconds
+from freefall_rig.launching import DomainLease, InProcessNode, NodeProcess, lease_domain
+from freefall_sim import names
+
+MODES = ("realtime", "fast", "lockstep")
+PHASES = {"UPLOCKED": 0, "IN_TRANSIT": 1, "DOWNLOCKED": 2}
+
+
+def _install_root() -> Path:
+    return Path(os.environ["FREEFALL_ROOT"]) / "ros_ws" / "install"
+
+
+def _ros_args(params: dict[str, object]) -> list[str]:
+    args = ["--ros-args"]
+    for key, value in params.items():
+        args += ["-p", f"{key}:={_ros_value(value)}"]
+    return args
+
+
+def _ros_value(value: object) -> str:
+    if isinstance(value, bool):
+        return "true" if value else "false"
+    if isinstance(value, (list, tuple)):
+        return "[" + ", ".join(_ros_value(v) for v in value) + "]"
+    if isinstance(value, float):
+        return repr(value)
+    return str(value)
+
+
+class RigError(RuntimeError):
+    """The rig could not start or a wait timed out (the message says which)."""
+
+
+class Rig:
+    """Both nodes and a client, on a private domain. Use as a context manager."""
+
+    def __init__(self, mode: str = "fast", *, bag_dir: str | Path | None = None, sim_params: dict | None = None,
+                 monitor_params: dict | None = None, in_process: bool = False, log_dir: str | Path | None = None,
+                 start_timeout: float = 30.0) -> None:
+        if mode not in MODES:
+            raise ValueError(f"mode {mode!r}: allowed {', '.join(MODES)}")
+        self.mode = mode
+        self.bag = Path(bag_dir) if bag_dir else Path(tempfile.mkdtemp(prefix="freefall-bag-")) / "bag"
+        self.log_dir = Path(log_dir) if log_dir else self.bag.parent / "logs"
+        self.sim_params = {"mode": mode, **(sim_params or {})}
+        self.monitor_params = dict(monitor_params or {})
+        self.in_process = in_process
+        self.start_timeout = start_timeout
+        self.client: RigClient | None = None
+        self._lease: DomainLease | None = None
+        self._nodes: list[NodeProcess | InProcessNode] = []
+        self._previous_handlers: dict[int, object] = {}
+
+    # ----- life cycle -------------------------------------------------------------------------------
+    def start(self) -> Rig:
+        """Start monitor, then sim, and wait until both talk; returns self."""
+        try:
+            self._lease = lease_domain()
+            self._install_signal_handlers()
+            domain = self._lease.domain_id
+            self.log_dir.mkdir(parents=True, exist_ok=True)
+            if self.bag.exists():
+                raise RigError(f"bag {self.bag} exists already; give a new path")
+            self.bag.parent.mkdir(parents=True, exist_ok=True)
+            monitor = {"bag_dir": str(self.bag.parent), "record": False, **self.monitor_params}
+            self._start_node("monitor", monitor, domain)
+            self.client = RigClient(domain, name="freefall_rig")
+            self._wait(lambda: self.client.node.count_publishers(names.INDICATION) > 0, "freefall_monitor to start")
+            from freefall_interfaces.srv import Record
+
+            response = self.client.call(Record, names.RECORD, Record.Request(path=str(self.bag), start=True),
+                                        timeout=self.start_timeout)
+            if not response.success:
+                raise RigError(f"monitor cannot record to {self.bag}: {response.message}")
+            self._start_node("sim", self.sim_params, domain)
+            if self.mode == "lockstep":
+                self._wait(lambda: self.client.node.count_publishers(names.RIG_STATE) > 0, "freefall_sim to start")
+                self._wait(lambda: self.client._release.get_subscription_count() > 0, "freefall_sim to subscribe")
+                self.step(1)
+            self.client.wait_for_sim(self.start_timeout)
+            self._wait(lambda: self.client.indications, "freefall_monitor to follow the sim")
+            return self
+        except BaseException:
+            self.stop()
+            raise
+
+    def _start_node(self, which: str, params: dict, domain: int) -> None:
+        package = {"sim": "freefall_sim", "monitor": "freefall_monitor"}[which]
+        if self.in_process:
+            from rclpy.parameter import Parameter
+
+            overrides = [Parameter(k, value=v) for k, v in params.items()]
+            if which == "sim":
+                from freefall_sim.sim_node import SimNode as factory_class
+            else:
+                from freefall_monitor.monitor_node import MonitorNode as factory_class
+            node = InProcessNode(lambda context: factory_class(context=context, parameter_overrides=overrides),
+                                 domain_id=domain)
+            self._nodes.append(node)
+            node.start()
+            return
+        executable = _install_root() / package / "lib" / package / f"{which}_node"
+        proc = NodeProcess([str(executable), *_ros_args(params)], domain_id=domain,
+                           log_path=self.log_dir / f"{which}.log")
+        self._nodes.append(proc)
+        proc.start()
+
+    def stop(self) -> None:
+        """Stop the sim, then the monitor (closing the bag), then the client (idempotent)."""
+        for node in reversed(self._nodes):  # sim first: the monitor records to the end
+            with contextlib.suppress(Exception):
+                node.stop()
+        self._nodes = []
+        if self.client is not None:
+            with contextlib.suppress(Exception):
+                self.client.close()
+            self.client = None
+        if self._lease is not None:
+            self._lease.release()
+            self._lease = None
+        self._restore_signal_handlers()
+
+    def __enter__(self) -> Rig:
+        return self.start()
+
+    def __exit__(self, *exc: object) -> None:
+        self.stop()
+
+    def _install_signal_handlers(self) -> None:
+        """SIGTERM becomes KeyboardInterrupt in the main thread, so ``with`` blocks unwind and stop the nodes."""
+        import threading
+
+        if threading.current_thread() is not threading.main_thread():
+            return
+
+        def interrupt(signum: int, frame: object) -> None:
+            raise KeyboardInterrupt(f"signal {signum}")
+        self._previous_handlers[signal.SIGTERM] = signal.signal(signal.SIGTERM, interrupt)
+
+    def _restore_signal_handlers(self) -> None:
+        for signum, handler in self._previous_handlers.items():
+            with contextlib.suppress(Exception):
+                signal.signal(signum, handler)
+        self._previous_handlers = {}
+
+    def _wait(self, predicate, what: str, timeout: float | None = None) -> None:  # noqa: ANN001
+        try:
+            self.client.wait_for(predicate, timeout or self.start_timeout, what)
+        except TimeoutError as err:
+            self._check_alive()
+            raise RigError(str(err)) from None
+
+    def _check_alive(self) -> None:
+        for node in self._nodes:
+            if isinstance(node, NodeProcess) and not node.is_running():
+                raise RigError(f"{' '.join(node.argv[:1])} exited ({node.returncode}):\n{node.log_text()[-2000:]}")
+
+    # ----- commands ---------------------------------------------------------------------------------
+    @property
+    def sim_time(self) -> float:
+        """Stamp (s) of the latest state: sim time in fast/lockstep, the node clock in realtime."""
+        return stamp_seconds(self.client.latest().header.stamp)
+
+    def release(self, gear_ids: Sequence[str] = (), at: float | None = None) -> None:
+        """Pull the free-fall handle for ``gear_ids`` (empty = all), now or at stamp time ``at`` (s)."""
+        self.client.release(gear_ids, at=at)
+
+    def set_flight_condition(self, at: float | None = None, **fields: float) -> None:
+        """Change fields of the flight condition in force (SI units, radians)."""
+        self.client.set_flight_condition(at=at, **fields)
+
+    def inject_fault(self, gear_id: str, fault: int | str, magnitude: float = 0.0, at: float | None = None) -> None:
+        """Inject a FaultCommand (code or name, e.g. ``"UPLOCK_JAM"``); ``gear_id`` empty = all gears."""
+        from freefall_interfaces.msg import FaultCommand
+
+        code = getattr(FaultCommand, fault) if isinstance(fault, str) else int(fault)
+        self.client.fault(gear_id, code, magnitude, at=at)
+
+    def reset(self) -> None:
+        """All gears back to up-locked, faults cleared (the sim's reset service)."""
+        response = self.client.reset()
+        if not response.success:
+            raise RigError(f"reset failed: {response.message}")
+
+    def step(self, ticks: int) -> None:
+        """Advance ``ticks`` ticks (lockstep mode)."""
+        response = self.client.step(ticks)
+        if not response.success:
+            raise RigError(f"step failed: {response.message}")
+
+    # ----- observation ------------------------------------------------------------------------------
+    def latest_state(self):  # noqa: ANN201 - RigState
+        """The last RigState received."""
+        return self.client.latest()
+
+    def indication(self):  # noqa: ANN201 - GearIndication or None
+        """The last GearIndication received."""
+        return self.client.indications[-1] if self.client.indications else None
+
+    def indication_messages(self) -> list[str]:
+        """Every indication message seen so far, each once, in order."""
+        seen: list[str] = []
+        for msg in list(self.client.indications):
+            for text in msg.messages:
+                if text not in seen:
+                    seen.append(text)
+        return seen
+
+    def wait_phase(self, gear_id: str, phase: str, timeout: float = 60.0):  # noqa: ANN201 - RigState
+        """Wait until ``gear_id`` is in ``phase`` (UPLOCKED, IN_TRANSIT, DOWNLOCKED); returns that state."""
+        index, wanted = names.GEAR_IDS.index(gear_id), PHASES[phase]
+        try:
+            return self.client.wait_for_state(lambda s: s.gears[index].phase == wanted, timeout,
+                                              f"{gear_id} {phase}")
+        except TimeoutError as err:
+            self._check_alive()
+            raise RigError(str(err)) from None
+
+    def wait_report(self, timeout: float = 120.0, count: int = 1):  # noqa: ANN201 - ExtensionReport
+        """Wait for the monitor's ``count``-th ExtensionReport of this run and return it."""
+        self._wait(lambda: len(self.client.reports) >= count, f"extension report #{count}", timeout)
+        return self.client.reports[count - 1]
+
+    def wait_sim_time(self, t: float, timeout: float = 120.0) -> None:
+        """Wait until the sim's stamps reach ``t`` (s)."""
+        self._wait(lambda: self.sim_time >= t, f"sim time {t:.2f} s", timeout)

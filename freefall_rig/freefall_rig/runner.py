@@ -1,0 +1,148 @@
+"""Run a scenario through the rig and judge its expectations (what ``freefall rig`` does)."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from pathlib import Path
+
+from freefall_rig.rig import Rig
+from freefall_rig.scenario import START_MARGIN, Event, Scenario
+from freefall_sim.names import GEAR_IDS
+
+TICK = 0.01  # s, the sim's default tick (lockstep runs step in it)
+REPORT_MARGIN = 5.0  # s of sim time past the longest limit before a report is given up on
+SETTLE = 3.0  # s of sim time after the last report, for indications that need time (GEAR DISAGREE after 2 s)
+
+
+@dataclass
+class ScenarioResult:
+    """What a run produced and which expectations failed."""
+
+    scenario: Scenario
+    mode: str
+    bag: Path
+    reports: list = field(default_factory=list)  # ExtensionReport messages, in order
+    indication_messages: list[str] = field(default_factory=list)
+    failures: list[str] = field(default_factory=list)
+
+    @property
+    def ok(self) -> bool:
+        return not self.failures
+
+    def gears(self) -> dict[str, dict]:
+        """The last report's events in ``freefall simulate``'s per-gear JSON shape (plus the verdict)."""
+        if not self.reports:
+            return {}
+        return {e.gear_id: {"extension_time": e.extension_time if e.lock_time.sec or e.lock_time.nanosec else None,
+                            "locked": bool(e.lock_time.sec or e.lock_time.nanosec),
+                            "kinetic_energy_at_lock": e.kinetic_energy_at_lock,
+                            "peak_angular_velocity": e.peak_angular_velocity, "peak_pressure": e.peak_pressure,
+                            "time_ok": e.time_ok, "energy_ok": e.energy_ok, "detail": e.detail}
+                for e in self.reports[-1].events}
+
+    def document(self) -> dict:
+        """The ``--json`` output."""
+        last = self.reports[-1] if self.reports else None
+        return {"scenario": self.scenario.name, "mode": self.mode, "ok": self.ok, "failures": self.failures,
+                "gears": self.gears(),
+                "report": None if last is None else {"passed": last.passed, "summary": last.summary,
+                                                     "failed_gear_ids": list(last.failed_gear_ids)},
+                "reports": len(self.reports), "indication_messages": self.indication_messages,
+                "bag": str(self.bag)}
+
+
+def monitor_parameters(scenario: Scenario) -> dict[str, list[float]]:
+    """The monitor's per-gear limit arrays with the scenario's overrides."""
+    from freefall_monitor.checks import DEFAULT_LIMITS
+
+    arrays = {}
+    for name in ("max_extension_time", "lock_energy_min", "lock_energy_max"):
+        arrays[name] = [float(scenario.limits.get(g, {}).get(name, getattr(DEFAULT_LIMITS[g], name))) for g in GEAR_IDS]
+    return arrays
+
+
+def run_scenario(scenario: Scenario, *, mode: str | None = None, bag: Path | None = None,
+                 in_process: bool = False) -> ScenarioResult:
+    """Start the rig, play the timeline, wait for the reports, stop the rig (the bag is closed on return)."""
+    mode = mode or scenario.mode
+    limits = monitor_parameters(scenario)
+    with Rig(mode, bag_dir=bag, sim_params=dict(scenario.parameters), monitor_params=limits,
+             in_process=in_process) as rig:
+        result = ScenarioResult(scenario, mode, rig.bag)
+        start = rig.sim_time + START_MARGIN
+        if scenario.flight_condition:
+            rig.set_flight_condition(at=start - START_MARGIN / 2, **scenario.flight_condition)
+        for event in sorted(scenario.timeline, key=lambda e: e.at):
+            if event.kind == "reset":
+                _advance(rig, start + event.at)
+                rig.reset()
+            else:
+                _send(rig, event, start + event.at)
+        last = max(e.at for e in scenario.timeline)
+        horizon = start + last + max(limits["max_extension_time"]) + REPORT_MARGIN
+        expected = scenario.extensions
+        while len(rig.client.reports) < expected and rig.sim_time < horizon:
+            _advance(rig, min(rig.sim_time + 0.5, horizon))
+        _advance(rig, rig.sim_time + SETTLE)  # indications that need time to show (GEAR DISAGREE)
+        result.reports = list(rig.client.reports)
+        result.indication_messages = rig.indication_messages()
+    result.failures = judge_expectations(scenario, result, expected)
+    return result
+
+
+def _send(rig: Rig, event: Event, at: float) -> None:
+    if event.kind == "release":
+        rig.release(event.gear_ids, at=at)
+    elif event.kind == "fault":
+        rig.inject_fault(event.gear_ids[0] if event.gear_ids else "", event.fault, event.magnitude, at=at)
+    elif event.kind == "flight_condition":
+        rig.set_flight_condition(at=at, **dict(event.flight))
+
+
+def _advance(rig: Rig, t: float) -> None:
+    """Let the sim reach stamp time ``t``: step in lockstep, wait otherwise."""
+    if rig.mode == "lockstep":
+        ticks = round((t - rig.sim_time) / TICK)
+        if ticks > 0:
+            rig.step(ticks)
+            rig.wait_sim_time(t - TICK / 2)
+    else:
+        rig.wait_sim_time(t, timeout=max(30.0, 3 * (t - rig.sim_time)))
+
+
+def judge_expectations(scenario: Scenario, result: ScenarioResult, expected_reports: int) -> list[str]:
+    """The expectations that the run did not meet, in words."""
+    failures = []
+    wanted = scenario.expect_reports if scenario.expect_reports is not None else expected_reports
+    if len(result.reports) != wanted:
+        failures.append(f"expected {wanted} extension report(s), got {len(result.reports)}")
+    if not result.reports:
+        return failures
+    report = result.reports[-1]
+    if scenario.expect_passed is not None and report.passed != scenario.expect_passed:
+        failures.append(f"expected the monitor to say {'PASS' if scenario.expect_passed else 'FAIL'}: "
+                        f"{report.summary}")
+    gears = result.gears()
+    for gear_id, expectation in scenario.expect_gears.items():
+        gear = gears.get(gear_id)
+        if gear is None:
+            failures.append(f"{gear_id}: not in the report (not released?)")
+            continue
+        if expectation.locked is not None and gear["locked"] != expectation.locked:
+            failures.append(f"{gear_id}: expected {'locked' if expectation.locked else 'not locked'}, "
+                            f"{gear['detail']}")
+        if expectation.time and gear["locked"] and not (
+                expectation.time[0] <= gear["extension_time"] <= expectation.time[1]):
+            failures.append(f"{gear_id}: extension time {gear['extension_time']:.3f} s outside "
+                            f"[{expectation.time[0]:g}, {expectation.time[1]:g}] s")
+        if expectation.energy and gear["locked"] and not (
+                expectation.energy[0] <= gear["kinetic_energy_at_lock"] <= expectation.energy[1]):
+            failures.append(f"{gear_id}: lock energy {gear['kinetic_energy_at_lock']:.2f} J outside "
+                            f"[{expectation.energy[0]:g}, {expectation.energy[1]:g}] J")
+    for text in scenario.must_show:
+        if text not in result.indication_messages:
+            failures.append(f"indication {text!r} never shown")
+    for text in scenario.must_not_show:
+        if text in result.indication_messages:
+            failures.append(f"indication {text!r} shown")
+    return failures

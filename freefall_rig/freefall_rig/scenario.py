@@ -1,0 +1,299 @@
+"""Scenario files: a scripted emergency extension, validated before anything starts, and its runner.
+
+Schema (YAML; times in s, SI units, radians; every key optional except ``timeline``)::
+
+    name: roll-left                       # defaults to the file name
+    description: text
+    mode: fast                            # realtime | fast | lockstep (the command line may override)
+    flight_condition: {roll: -0.08}       # initial condition: fields of FlightCondition, applied before t = 0
+    parameters: {fluid.temperature: -20}  # model parameters (keys of config/nominal.yaml) for freefall_sim
+    limits:                               # the monitor's limits, per gear
+      nose_gear: {max_extension_time: 12, lock_energy_min: 2, lock_energy_max: 120}
+    timeline:                             # commands at scenario times (t = 0 is the start of the run)
+      - {at: 0.5, fault: {gear: nose_gear, type: UPLOCK_JAM, magnitude: 0}}
+      - {at: 1.0, flight_condition: {roll: 0.1}}
+      - {at: 1.0, release: all}           # or a list of gear ids
+      - {at: 25.0, reset: true}
+    expect:                               # checked on the last extension's report (all optional)
+      passed: true                        # the monitor's verdict
+      reports: 1                          # how many extension reports the run produces
+      gears:
+        nose_gear: {locked: true, time: [6.0, 7.5], energy: [5, 80]}
+      indication: {must: [GEAR DISAGREE], must_not: [GEAR NOT DOWN]}
+
+A bad scenario raises :class:`ScenarioError` naming the file, the line and the field.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import yaml
+
+from freefall_sim.names import GEAR_IDS
+
+FLIGHT_FIELDS = ("true_airspeed", "pressure_altitude", "roll", "pitch", "angle_of_attack", "normal_load_factor")
+FAULTS = ("CLEAR_ALL", "UPLOCK_JAM", "RESTRICTOR_CLOG", "ACTUATOR_LEAK", "FRICTION_INCREASE",
+          "DOWNLOCK_SENSOR_FAIL", "UPLOCK_SENSOR_FAIL", "RESERVOIR_PRESSURE_LOSS")
+LIMIT_FIELDS = ("max_extension_time", "lock_energy_min", "lock_energy_max")
+MESSAGES = ("GEAR DISAGREE", "GEAR NOT DOWN", "GEAR DATA STALE")
+START_MARGIN = 0.5  # s between the scenario's t = 0 and the sim time at which the runner starts
+
+
+class ScenarioError(ValueError):
+    """A scenario file that cannot run; the message names the file, line and field."""
+
+
+class _Loader(yaml.SafeLoader):
+    """Keeps the line of every mapping key (``mapping.lines[key]``)."""
+
+
+class LineDict(dict):
+    lines: dict
+
+
+def _construct_mapping(loader: _Loader, node: yaml.MappingNode) -> LineDict:
+    mapping = LineDict(loader.construct_mapping(node, deep=True))
+    mapping.lines = {loader.construct_object(k, deep=True): k.start_mark.line + 1 for k, _ in node.value}
+    mapping.lines["__self__"] = node.start_mark.line + 1
+    return mapping
+
+
+_Loader.add_constructor(yaml.resolver.BaseResolver.DEFAULT_MAPPING_TAG, _construct_mapping)
+
+
+@dataclass(frozen=True)
+class Event:
+    """One timeline entry."""
+
+    at: float  # s after the scenario start
+    kind: str  # release | fault | flight_condition | reset
+    gear_ids: tuple[str, ...] = ()
+    fault: str = ""
+    magnitude: float = 0.0
+    flight: tuple[tuple[str, float], ...] = ()
+
+
+@dataclass
+class GearExpectation:
+    locked: bool | None = None
+    time: tuple[float, float] | None = None
+    energy: tuple[float, float] | None = None
+
+
+@dataclass
+class Scenario:
+    """A validated scenario."""
+
+    name: str
+    path: Path | None
+    description: str = ""
+    mode: str = "fast"
+    flight_condition: dict[str, float] = field(default_factory=dict)
+    parameters: dict[str, object] = field(default_factory=dict)
+    limits: dict[str, dict[str, float]] = field(default_factory=dict)
+    timeline: list[Event] = field(default_factory=list)
+    expect_passed: bool | None = None
+    expect_reports: int | None = None
+    expect_gears: dict[str, GearExpectation] = field(default_factory=dict)
+    must_show: list[str] = field(default_factory=list)
+    must_not_show: list[str] = field(default_factory=list)
+
+    @property
+    def extensions(self) -> int:
+        """Extension reports the timeline leads to: one per release that follows the start or a reset."""
+        count, armed = 0, True
+        for event in sorted(self.timeline, key=lambda e: e.at):
+            if event.kind == "reset":
+                armed = True
+            elif event.kind == "release" and armed:
+                count, armed = count + 1, False
+        return count
+
+
+class _Checker:
+    def __init__(self, origin: str) -> None:
+        self.origin = origin
+
+    def fail(self, where: dict, key: str | None, text: str) -> None:
+        lines = getattr(where, "lines", {})
+        line = lines.get(key, lines.get("__self__")) if key is not None else lines.get("__self__")
+        at = f"line {line}: " if line else ""
+        name = f"'{key}' " if key is not None else ""
+        raise ScenarioError(f"{self.origin}: {at}{name}{text}")
+
+    def mapping(self, where: dict, key: str, value: object) -> dict:
+        if not isinstance(value, dict):
+            self.fail(where, key, f"must be a mapping, not {type(value).__name__}")
+        return value
+
+    def number(self, where: dict, key: str, value: object, low: float = -math.inf, high: float = math.inf) -> float:
+        if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
+            self.fail(where, key, f"must be a finite number, not {value!r}")
+        if not low <= value <= high:
+            self.fail(where, key, f"= {value:g} is out of range; allowed [{low:g}, {high:g}]")
+        return float(value)
+
+    def keys(self, where: dict, allowed: tuple[str, ...]) -> None:
+        for key in where:
+            if key not in allowed:
+                self.fail(where, key, f"is not a known field here; allowed: {', '.join(allowed)}")
+
+    def band(self, where: dict, key: str, value: object) -> tuple[float, float]:
+        if not isinstance(value, list) or len(value) != 2:
+            self.fail(where, key, "must be [low, high]")
+        low, high = (self.number(where, key, v) for v in value)
+        if low > high:
+            self.fail(where, key, f"[{low:g}, {high:g}] is empty (low above high)")
+        return low, high
+
+    def gear(self, where: dict, key: str, value: object) -> str:
+        if value not in GEAR_IDS:
+            self.fail(where, key, f"{value!r} is not a gear id; allowed: {', '.join(GEAR_IDS)}")
+        return value
+
+
+def load_scenario(path: str | Path) -> Scenario:
+    """Read and validate a scenario file (ScenarioError on any problem, before anything starts)."""
+    path = Path(path)
+    try:
+        data = yaml.load(path.read_text(), Loader=_Loader)  # noqa: S506 - SafeLoader subclass
+    except OSError as err:
+        raise ScenarioError(f"{path}: cannot read: {err.strerror}") from None
+    except yaml.YAMLError as err:
+        raise ScenarioError(f"{path}: not valid YAML: {err}") from None
+    return parse_scenario(data, str(path), path.stem, path)
+
+
+def parse_scenario(data: object, origin: str, default_name: str, path: Path | None = None) -> Scenario:
+    """Validate scenario data (as loaded from YAML)."""
+    from freefall_sim.model import FlightCondition, FlightConditionError, ParameterError, load_nominal
+
+    check = _Checker(origin)
+    if not isinstance(data, dict):
+        raise ScenarioError(f"{origin}: a scenario is a mapping with at least 'timeline'")
+    check.keys(data, ("name", "description", "mode", "flight_condition", "parameters", "limits", "timeline",
+                      "expect"))
+    scenario = Scenario(name=str(data.get("name", default_name)), path=path,
+                        description=str(data.get("description", "")))
+    mode = data.get("mode", "fast")
+    if mode not in ("realtime", "fast", "lockstep"):
+        check.fail(data, "mode", f"{mode!r}: allowed realtime, fast, lockstep")
+    scenario.mode = mode
+    if "flight_condition" in data:
+        scenario.flight_condition = _flight(check, check.mapping(data, "flight_condition", data["flight_condition"]))
+    if "parameters" in data:
+        params = check.mapping(data, "parameters", data["parameters"])
+        try:
+            load_nominal().with_values(params, f"{origin}: parameters")
+        except ParameterError as err:
+            raise ScenarioError(f"{origin}: line {getattr(params, 'lines', {}).get('__self__', '?')}: {err}") from None
+        scenario.parameters = dict(params)
+    if "limits" in data:
+        limits = check.mapping(data, "limits", data["limits"])
+        for gear_id, values in limits.items():
+            check.gear(limits, gear_id, gear_id)
+            values = check.mapping(limits, gear_id, values)
+            check.keys(values, LIMIT_FIELDS)
+            scenario.limits[gear_id] = {k: check.number(values, k, v, 0.0) for k, v in values.items()}
+    if "timeline" not in data:
+        check.fail(data, None, "needs a 'timeline' (a list of commands)")
+    timeline = data["timeline"]
+    if not isinstance(timeline, list) or not timeline:
+        check.fail(data, "timeline", "must be a non-empty list of commands")
+    for entry in timeline:
+        scenario.timeline.append(_event(check, data, entry))
+    if "expect" in data:
+        _expect(check, check.mapping(data, "expect", data["expect"]), scenario)
+    # the initial condition must be a valid FlightCondition once merged with the nominal one
+    try:
+        nominal = FlightCondition.nominal(load_nominal()).as_dict()
+        FlightCondition(**{**nominal, **scenario.flight_condition})
+    except FlightConditionError as err:
+        check.fail(data, "flight_condition", str(err))
+    return scenario
+
+
+def _flight(check: _Checker, values: dict) -> dict[str, float]:
+    from freefall_sim.model.flight import flight_condition_ranges
+
+    check.keys(values, FLIGHT_FIELDS)
+    ranges = flight_condition_ranges()
+    return {k: check.number(values, k, v, ranges[k][0], ranges[k][1]) for k, v in values.items()}
+
+
+def _event(check: _Checker, data: dict, entry: object) -> Event:
+    if not isinstance(entry, dict):
+        check.fail(data, "timeline", f"entries are mappings like {{at: 1.0, release: all}}, not {entry!r}")
+    if "at" not in entry:
+        check.fail(entry, None, "timeline entry needs 'at' (s)")
+    at = check.number(entry, "at", entry["at"], 0.0, 3600.0)
+    kinds = [k for k in ("release", "fault", "flight_condition", "reset") if k in entry]
+    check.keys(entry, ("at", "release", "fault", "flight_condition", "reset"))
+    if len(kinds) != 1:
+        check.fail(entry, None, "timeline entry needs exactly one of release, fault, flight_condition, reset")
+    kind = kinds[0]
+    value = entry[kind]
+    if kind == "release":
+        if value == "all":
+            return Event(at, kind)
+        if not isinstance(value, list) or not value:
+            check.fail(entry, "release", "must be 'all' or a list of gear ids")
+        return Event(at, kind, gear_ids=tuple(check.gear(entry, "release", g) for g in value))
+    if kind == "fault":
+        fault = check.mapping(entry, "fault", value)
+        check.keys(fault, ("gear", "type", "magnitude"))
+        if fault.get("type") not in FAULTS:
+            check.fail(fault, "type", f"{fault.get('type')!r}: allowed {', '.join(FAULTS)}")
+        gear = fault.get("gear", "")
+        if gear:
+            check.gear(fault, "gear", gear)
+        magnitude = check.number(fault, "magnitude", fault.get("magnitude", 0.0))
+        from freefall_sim.rig_core import CommandRejected, validate_fault
+
+        try:
+            validate_fault(gear, FAULTS.index(fault["type"]), magnitude)
+        except CommandRejected as err:
+            check.fail(fault, "magnitude", str(err))
+        return Event(at, kind, gear_ids=(gear,) if gear else (), fault=fault["type"], magnitude=magnitude)
+    if kind == "flight_condition":
+        return Event(at, kind, flight=tuple(_flight(check, check.mapping(entry, kind, value)).items()))
+    if value is not True:
+        check.fail(entry, "reset", "must be true")
+    return Event(at, "reset")
+
+
+def _expect(check: _Checker, expect: dict, scenario: Scenario) -> None:
+    check.keys(expect, ("passed", "reports", "gears", "indication"))
+    if "passed" in expect:
+        if not isinstance(expect["passed"], bool):
+            check.fail(expect, "passed", "must be true or false")
+        scenario.expect_passed = expect["passed"]
+    if "reports" in expect:
+        scenario.expect_reports = int(check.number(expect, "reports", expect["reports"], 0, 100))
+    gears = check.mapping(expect, "gears", expect["gears"]) if "gears" in expect else {}
+    for gear_id, values in gears.items():
+        check.gear(gears, gear_id, gear_id)
+        values = check.mapping(gears, gear_id, values)
+        check.keys(values, ("locked", "time", "energy"))
+        expectation = GearExpectation()
+        if "locked" in values:
+            if not isinstance(values["locked"], bool):
+                check.fail(values, "locked", "must be true or false")
+            expectation.locked = values["locked"]
+        if "time" in values:
+            expectation.time = check.band(values, "time", values["time"])
+        if "energy" in values:
+            expectation.energy = check.band(values, "energy", values["energy"])
+        scenario.expect_gears[gear_id] = expectation
+    if "indication" in expect:
+        indication = check.mapping(expect, "indication", expect["indication"])
+        check.keys(indication, ("must", "must_not"))
+        for key, target in (("must", scenario.must_show), ("must_not", scenario.must_not_show)):
+            for text in indication.get(key, []):
+                if text not in MESSAGES:
+                    check.fail(indication, key, f"{text!r} is not an indication message; allowed: "
+                                                f"{', '.join(MESSAGES)}")
+                target.append(text)

@@ -1,0 +1,10 @@
+name: high-airspeed
+description: 130 m/s (~250 kt, about V_LO); drag drives the backward-extending nose gear hard into its lock.
+flight_condition: {true_airspeed: 130.0}
+timeline:
+  - {at: 0.5, release: all}
+expect:
+  passed: true
+  gears:
+    nose_gear: {locked: true, time: [5.9, 6.1], energy: [66, 81]}
+    left_main_gear: {time: [8.55, 8.75]}

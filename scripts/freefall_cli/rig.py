@@ -1,0 +1,98 @@
+"""``freefall rig``: run a scenario through both nodes (no launch system) and report."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from datetime import datetime
+from pathlib import Path
+
+from freefall_cli.common import CliError, repo_root
+
+
+def register(subparsers: argparse._SubParsersAction) -> None:
+    """Add the subcommand."""
+    p = subparsers.add_parser(
+        "rig", help="fly a scenario through freefall_sim and freefall_monitor (default: nominal extension)",
+        description="Start both nodes on a private ROS domain, play the scenario's timeline, wait for the "
+                    "monitor's report, print it with the scenario's expectations, leave the bag and plots. "
+                    "Exit 0 when every expectation holds, 1 when one fails, 2 on a bad scenario.")
+    p.add_argument("--scenario", metavar="FILE", help="scenario YAML (default: scenarios/nominal.yaml)")
+    p.add_argument("--mode", choices=("realtime", "fast", "lockstep"), help="override the scenario's mode")
+    p.add_argument("--bag", metavar="DIR", help="recording directory to create (default: runs/<name>_<time>/bag)")
+    p.add_argument("--json", action="store_true", help="print the result as JSON")
+    p.add_argument("--no-plots", action="store_true", help="skip the PNG plots")
+    p.set_defaults(handler=run)
+
+
+def run(args: argparse.Namespace) -> int:
+    """Validate, run, report."""
+    from freefall_rig.runner import run_scenario
+    from freefall_rig.scenario import ScenarioError, load_scenario
+
+    path = Path(args.scenario) if args.scenario else repo_root() / "scenarios" / "nominal.yaml"
+    try:
+        scenario = load_scenario(path)
+    except ScenarioError as err:
+        raise CliError(str(err)) from None
+    if args.bag:
+        bag = Path(args.bag)
+        if bag.exists():
+            raise CliError(f"--bag {bag}: exists already; give a new directory")
+        out_dir = bag.parent
+    else:
+        out_dir = repo_root() / "runs" / f"{scenario.name}_{datetime.now().strftime('%Y%m%d-%H%M%S')}"
+        bag = out_dir / "bag"
+    mode = args.mode or scenario.mode
+    if not args.json:
+        print(f"scenario {scenario.name} ({mode} mode): {scenario.description}", flush=True)
+    result = run_scenario(scenario, mode=mode, bag=bag)
+    document = result.document()
+    if not args.no_plots and result.reports:
+        from freefall_cli.replay import replay_document
+        from freefall_cli.plots import plot_series
+        from freefall_monitor.checks import DEFAULT_LIMITS
+        from freefall_monitor.replay import recorded_limits
+
+        _, replayed = replay_document(bag)
+        report = replayed.reports[-1]
+        origin = min(v.release_time for v in report.verdicts)
+        series = dict(replayed.series)
+        series["time"] = [t - origin for t in series["time"]]
+        limits = recorded_limits(bag) or DEFAULT_LIMITS
+        plots = plot_series(series, out_dir / "plots", title_suffix=f" - {scenario.name}",
+                            lock_times={v.gear_id: v.lock_time - origin for v in report.verdicts if v.locked},
+                            energy_limits={g: (lim.lock_energy_min, lim.lock_energy_max) for g, lim in limits.items()})
+        document["plots"] = [str(p) for p in plots]
+    if args.json:
+        json.dump(document, sys.stdout, indent=2)
+        print()
+    else:
+        _print(document)
+    return 0 if result.ok else 1
+
+
+def _print(document: dict) -> None:
+    report = document["report"]
+    if report is None:
+        print("no extension report from the monitor")
+    else:
+        print(f"monitor verdict: {'PASS' if report['passed'] else 'FAIL'}")
+    print(f"{'gear':<16} {'locked':>6} {'time (s)':>9} {'KE lock (J)':>12}  verdict")
+    for gear_id, gear in document["gears"].items():
+        time = f"{gear['extension_time']:.3f}" if gear["locked"] else "-"
+        energy = f"{gear['kinetic_energy_at_lock']:.2f}" if gear["locked"] else "-"
+        verdict = "ok" if gear["time_ok"] and gear["energy_ok"] else "FAIL"
+        print(f"{gear_id:<16} {'yes' if gear['locked'] else 'NO':>6} {time:>9} {energy:>12}  {verdict}: "
+              f"{gear['detail']}")
+    print(f"indication messages seen: {', '.join(document['indication_messages']) or 'none'}")
+    if document["failures"]:
+        print("EXPECTATIONS NOT MET:")
+        for failure in document["failures"]:
+            print(f"  - {failure}")
+    else:
+        print("expectations: all met")
+    print(f"bag: {document['bag']}")
+    if document.get("plots"):
+        print(f"plots: {Path(document['plots'][0]).parent}")
