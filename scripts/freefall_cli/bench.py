@@ -14,7 +14,7 @@ import sys
 
 def register(subparsers: argparse._SubParsersAction) -> None:
     """Add the subcommand."""
-    p = subparsers.add_parser("bench", help="run a benchmark (model, node)",
+    p = subparsers.add_parser("bench", help="run a benchmark (model, node, monitor)",
                               description="Run a benchmark and print its figures (medians of repeated runs).")
     p.add_argument("target", choices=sorted(BENCHMARKS), help="what to measure")
     p.add_argument("--repeat", type=int, default=5, help="runs per case (default 5)")
@@ -164,4 +164,74 @@ def bench_node(repeat: int) -> dict:
     return figures
 
 
-BENCHMARKS = {"model": bench_model, "node": bench_node}
+def bench_monitor(repeat: int) -> dict:
+    """The recorder alone (RigState messages/s, vs a plain rosbags writer), and the monitor's CPU at 100 Hz."""
+    import shutil
+    import tempfile
+    import time
+    from pathlib import Path
+
+    import psutil
+    from freefall_cli.node import executable
+    from freefall_interfaces.msg import ActuatorHydraulics, GearState, RigState
+    from freefall_monitor.bag import rig_typestore
+    from freefall_monitor.recorder import BagRecorder
+    from freefall_rig.client import RigClient
+    from freefall_rig.launching import NodeProcess, lease_domain
+    from freefall_sim.names import GEAR_IDS, RIG_STATE, TOPIC_TYPES
+    from rclpy.serialization import serialize_message
+    from rosbags.rosbag2 import StoragePlugin, Writer
+
+    state = RigState(gears=[GearState(gear_id=g) for g in GEAR_IDS])
+    state.hydraulics.actuators = [ActuatorHydraulics(gear_id=g) for g in GEAR_IDS]
+    data = serialize_message(state)
+    work = Path(tempfile.mkdtemp(prefix="freefall-bench-"))
+    count = 20_000
+    ours, plain = [], []
+    for k in range(repeat):
+        recorder = BagRecorder(work / f"ours{k}")
+        recorder.add_topic(RIG_STATE, TOPIC_TYPES[RIG_STATE])
+        began = time.perf_counter()
+        for i in range(count):
+            recorder.write(RIG_STATE, i, data)
+        recorder.close()
+        ours.append(count / (time.perf_counter() - began))
+        with Writer(work / f"plain{k}", version=9, storage_plugin=StoragePlugin.MCAP) as writer:
+            connection = writer.add_connection(RIG_STATE, TOPIC_TYPES[RIG_STATE], typestore=rig_typestore())
+            began = time.perf_counter()
+            for i in range(count):
+                writer.write(connection, i, data)
+        plain.append(count / (time.perf_counter() - began))
+    shutil.rmtree(work, ignore_errors=True)
+    writer_figures = {"rig_recorder_msgs_per_s": statistics.median(ours),
+                      "plain_rosbags_writer_msgs_per_s": statistics.median(plain)}
+    writer_figures["ratio"] = writer_figures["rig_recorder_msgs_per_s"] / writer_figures["plain_rosbags_writer_msgs_per_s"]
+    print(f"freefall bench monitor: recorder alone, {count} RigState messages, median of {repeat}")
+    print(f"  rig recorder (0.5 s chunk flush) {writer_figures['rig_recorder_msgs_per_s']:,.0f} msg/s; plain rosbags "
+          f"writer {writer_figures['plain_rosbags_writer_msgs_per_s']:,.0f} msg/s (ratio {writer_figures['ratio']:.2f})")
+    log_dir = Path(tempfile.mkdtemp(prefix="freefall-bench-"))
+    with lease_domain() as lease:
+        monitor = NodeProcess([executable("monitor"), "--ros-args", "-p", f"bag_dir:={log_dir}"],
+                              domain_id=lease.domain_id, log_path=log_dir / "monitor.log").start()
+        sim = NodeProcess([executable("sim"), "--ros-args", "-p", "mode:=realtime"], domain_id=lease.domain_id,
+                          log_path=log_dir / "sim.log").start()
+        client = RigClient(lease.domain_id, name="bench_client")
+        try:
+            client.wait_for_sim(30)
+            client.wait_for(lambda: client.indications, 30, "the monitor following the sim")
+            node = psutil.Process(monitor.pid)
+            before, wall_before = node.cpu_times(), time.monotonic()
+            client.release()
+            client.wait_for(lambda: client.reports, 40, "the monitor's report")
+            after, wall = node.cpu_times(), time.monotonic() - wall_before
+            cpu = (after.user + after.system - before.user - before.system) / wall * 100
+        finally:
+            client.close()
+            sim.stop()
+            monitor.stop()
+    shutil.rmtree(log_dir, ignore_errors=True)
+    print(f"  monitor at 100 Hz with recording: {cpu:.1f}% of one core over a {wall:.1f} s extension (target < 20%)")
+    return {"writer": writer_figures, "monitor_cpu_percent": cpu, "target_cpu_percent": 20.0}
+
+
+BENCHMARKS = {"model": bench_model, "node": bench_node, "monitor": bench_monitor}
