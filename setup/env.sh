@@ -26,3 +26,6 @@ export FASTDDS_DEFAULT_PROFILES_FILE="$FASTRTPS_DEFAULT_PROFILES_FILE"
 export FREEFALL_DEFAULT_DOMAIN_ID=73
 export ROS_DOMAIN_ID=${ROS_DOMAIN_ID:-$FREEFALL_DEFAULT_DOMAIN_ID}
 export PYTHONPATH="$FREEFALL_ROOT/scripts${PYTHONPATH:+:$PYTHONPATH}"
+# One BLAS/OpenMP thread: the model's 35x35 Jacobian LU gains nothing from more, and with one thread everywhere
+# a case gives bit-identical results serially, in a process pool or on a Dask worker (which also uses one).
+export OPENBLAS_NUM_THREADS=1 OMP_NUM_THREADS=1 MKL_NUM_THREADS=1

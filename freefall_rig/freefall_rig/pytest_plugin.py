@@ -81,6 +81,15 @@ def in_process(ros_domain: int) -> Iterator[Callable[..., InProcessNode]]:
         handle.stop()
 
 
+def _interpreter_helper(proc: psutil.Process) -> bool:
+    """multiprocessing's resource tracker: started once per interpreter by the first process pool, it lives
+    (idle) as long as the test run and exits with it; it is not something a test left running."""
+    try:
+        return "multiprocessing.resource_tracker" in " ".join(proc.cmdline())
+    except psutil.Error:
+        return False
+
+
 @pytest.fixture(autouse=True)
 def _no_process_left_behind() -> Iterator[None]:
     """Fail the test if it leaves a child process running (after a short grace for exiting ones)."""
@@ -94,7 +103,8 @@ def _no_process_left_behind() -> Iterator[None]:
             return False
 
     def leftovers() -> list[psutil.Process]:
-        return [p for p in psutil.Process().children(recursive=True) if p.pid not in before and alive(p)]
+        return [p for p in psutil.Process().children(recursive=True)
+                if p.pid not in before and alive(p) and not _interpreter_helper(p)]
 
     if not wait_for(lambda: not leftovers(), timeout=3.0, interval=0.05):
         left = leftovers()

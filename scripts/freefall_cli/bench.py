@@ -14,7 +14,7 @@ import sys
 
 def register(subparsers: argparse._SubParsersAction) -> None:
     """Add the subcommand."""
-    p = subparsers.add_parser("bench", help="run a benchmark (model, node, monitor)",
+    p = subparsers.add_parser("bench", help="run a benchmark (model, node, monitor, sweep)",
                               description="Run a benchmark and print its figures (medians of repeated runs).")
     p.add_argument("target", choices=sorted(BENCHMARKS), help="what to measure")
     p.add_argument("--repeat", type=int, default=5, help="runs per case (default 5)")
@@ -234,4 +234,33 @@ def bench_monitor(repeat: int) -> dict:
     return {"writer": writer_figures, "monitor_cpu_percent": cpu, "target_cpu_percent": 20.0}
 
 
-BENCHMARKS = {"model": bench_model, "node": bench_node, "monitor": bench_monitor}
+def bench_sweep(repeat: int) -> dict:
+    """Cases per second of an envelope sweep, serial vs parallel on the local cores (same cases)."""
+    import os
+    import time
+
+    from freefall_rig.studies import lhs_cases, parse_axis, run_sweep
+
+    axes = [parse_axis(a) for a in ("airspeed=60:130", "altitude=0:4500", "roll-deg=-5:5", "load_factor=0.8:1.4",
+                                    "temperature=0:40")]
+    count = 8 * max(repeat, 2)
+    points = lhs_cases(axes, count, seed=1)
+    figures = {}
+    for label, workers in (("serial", 1), ("parallel", os.cpu_count() or 1)):
+        began = time.perf_counter()
+        run_sweep(points, workers=workers)
+        wall = time.perf_counter() - began
+        figures[label] = {"workers": workers, "cases": count, "wall_s": wall, "cases_per_second": count / wall}
+    figures["speedup"] = figures["parallel"]["cases_per_second"] / figures["serial"]["cases_per_second"]
+    figures["projected_1000_case_s"] = 1000 / figures["parallel"]["cases_per_second"]
+    figures["target"] = "1,000 cases in under 60 s"
+    print(f"freefall bench sweep: {count} Latin-hypercube cases over 5 axes")
+    for label in ("serial", "parallel"):
+        row = figures[label]
+        print(f"  {label:<8} {row['workers']} worker(s): {row['cases_per_second']:.2f} cases/s ({row['wall_s']:.1f} s)")
+    print(f"  speed-up {figures['speedup']:.2f}x; 1,000 cases would take {figures['projected_1000_case_s']:.0f} s "
+          f"(target < 60 s: {'met' if figures['projected_1000_case_s'] < 60 else 'NOT met'})")
+    return figures
+
+
+BENCHMARKS = {"model": bench_model, "node": bench_node, "monitor": bench_monitor, "sweep": bench_sweep}

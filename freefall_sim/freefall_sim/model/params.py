@@ -10,6 +10,7 @@ Anything wrong is refused with a :class:`ParameterError` that names the key and 
 
 from __future__ import annotations
 
+import functools
 import hashlib
 import json
 import math
@@ -161,8 +162,9 @@ def _definition(key: str, leaf: object, path: Path) -> Parameter:
     return param.checked(param.value, str(path))
 
 
+@functools.lru_cache(maxsize=1)
 def load_nominal() -> ParameterSet:
-    """The packaged nominal parameter set."""
+    """The packaged nominal parameter set (parsed once: a ParameterSet is immutable)."""
     data = _read_yaml(NOMINAL_FILE)
     return ParameterSet({key: _definition(key, leaf, NOMINAL_FILE) for key, leaf in _leaves(data, NOMINAL_FILE)},
                         str(NOMINAL_FILE))
