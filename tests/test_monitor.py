@@ -116,9 +116,9 @@ def test_bag_opens_with_an_independent_reader_and_holds_every_tick(nodes):
     span = round((stamps[-1] - stamps[0]) / TICK) + 1
     assert counts[names.RIG_STATE] == span
     assert all(abs(b - a - TICK) < 1e-6 for a, b in zip(stamps, stamps[1:]))
-    # /joint_states and /clock come with every state (the stop may cut the last tick's trio)
-    assert abs(counts[names.JOINT_STATES] - counts[names.RIG_STATE]) <= 1
-    assert abs(counts[names.CLOCK] - counts[names.RIG_STATE]) <= 1
+    # /joint_states and /clock come with every state (the recording's start and stop may each cut a tick's trio)
+    assert abs(counts[names.JOINT_STATES] - counts[names.RIG_STATE]) <= 2
+    assert abs(counts[names.CLOCK] - counts[names.RIG_STATE]) <= 2
     assert counts[names.LOCK_EVENTS] == 3 and counts[names.REPORT] == 1
 
 
