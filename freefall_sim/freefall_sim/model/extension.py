@@ -96,15 +96,14 @@ def run_extension(params: ParameterSet, flight: FlightCondition, *, gear_ids: Se
     def done() -> bool:
         return all(system.gears[GEAR_IDS.index(g)].phase is Phase.DOWNLOCKED for g in released)
 
-    # Short chunks stop the run within 10 ms of the last lock (the solver's steps do not depend on them).
-    chunk = sample_interval if sample_interval is not None else 0.01
-    if sample_interval is not None:
+    if sample_interval is None:
+        sim.advance_to(max_time, until_locked=released)  # stops at the last lock
+    else:
         record()
-    k = 0
-    while not done() and sim.t < max_time:
-        k += 1
-        sim.advance_to(min(k * chunk, max_time))
-        if sample_interval is not None:
+        k = 0
+        while not done() and sim.t < max_time:
+            k += 1
+            sim.advance_to(min(k * sample_interval, max_time))
             record()
     locks = [sim.histories[GEAR_IDS.index(g)].lock for g in released]
     end_time = max(lock.lock_time for lock in locks) if released and done() else sim.t

@@ -25,13 +25,20 @@ REGIME_BOUNDARY = 50.0  # D Re / L where the paper switches between Eqs. (12) an
 _BLEND_LOW, _BLEND_HIGH = 40.0, 62.5  # blend window of D Re / L around the boundary
 
 
+def inverse_cd_squared(ratio: float) -> float:
+    """1/Cd^2 of an orifice with length at D Re / L = ``ratio`` (> 0), Eqs. (12)-(13), blended across 50."""
+    if ratio >= _BLEND_HIGH:
+        return 1.5 + 13.74 / math.sqrt(ratio)  # Eq. (12)
+    if ratio <= _BLEND_LOW:
+        return 2.28 + 64.0 / ratio  # Eq. (13)
+    w = smoothstep(ratio, _BLEND_LOW, _BLEND_HIGH)
+    return (1.0 - w) * (2.28 + 64.0 / ratio) + w * (1.5 + 13.74 / math.sqrt(ratio))
+
+
 def cd_long_orifice(diameter: float, length: float, reynolds: float) -> float:
     """Discharge coefficient of an orifice with length, Eqs. (12)-(13), blended across D Re / L = 50."""
     ratio = diameter * reynolds / length  # D_o Re_o / L_o
-    inv_cd2_short = 1.5 + 13.74 * math.sqrt(1.0 / ratio) if ratio > 0 else math.inf  # Eq. (12)
-    inv_cd2_long = 2.28 + 64.0 / ratio if ratio > 0 else math.inf  # Eq. (13)
-    w = smoothstep(ratio, _BLEND_LOW, _BLEND_HIGH)
-    return 1.0 / math.sqrt((1.0 - w) * inv_cd2_long + w * inv_cd2_short)
+    return 1.0 / math.sqrt(inverse_cd_squared(ratio)) if ratio > 0 else 0.0
 
 
 @dataclass
@@ -47,6 +54,7 @@ class Orifice:
 
         A clogged orifice behaves as one of the same length with the reduced area's diameter.
         """
+        self.sharp_edged = self.length <= 0.0  # the sharp-edged Cd = 0.6 applies (no length given)
         self.effective_diameter = self.diameter * math.sqrt(self.area_fraction)
         self.area = math.pi / 4.0 * self.effective_diameter ** 2
         self.rho = fluid.density
@@ -55,11 +63,10 @@ class Orifice:
         self.k_turbulent = self.rho / (2.0 * (SHARP_EDGED_CD * self.area) ** 2)  # dp = k Q^2 at Cd = 0.6
         # Flow below which a sharp orifice is laminar: Re where delta sqrt(Re) reaches Cd = 0.6.
         self.q_laminar = (SHARP_EDGED_CD / LAMINAR_DELTA) ** 2 / self.re_per_flow
+        # Eqs. (12)-(14) per unit flow: D Re / L = ratio_per_flow |Q|; dp = drop_per_inv_cd2 Q |Q| / Cd^2
+        self.ratio_per_flow = self.effective_diameter * self.re_per_flow / self.length if self.length > 0 else 0.0
+        self.drop_per_inv_cd2 = self.rho / (2.0 * self.area ** 2)
 
-    @property
-    def sharp_edged(self) -> bool:
-        """True when the sharp-edged Cd = 0.6 applies (no length given)."""
-        return self.length <= 0.0
 
     def discharge_coefficient(self, flow: float) -> float:
         """Cd at this signed flow (m^3/s)."""
@@ -73,7 +80,7 @@ class Orifice:
         if self.sharp_edged:
             # dp = rho/2 Q |Q| / (Cd A)^2 with Cd -> delta sqrt(Re) below Re ~ 9: dp = k Q sqrt(Q^2 + Q_lam^2)
             return self.k_turbulent * flow * math.hypot(flow, self.q_laminar)
-        if flow == 0.0:
+        magnitude = abs(flow)
+        if magnitude == 0.0:
             return 0.0
-        cd = cd_long_orifice(self.effective_diameter, self.length, self.re_per_flow * abs(flow))
-        return self.rho / 2.0 * flow * abs(flow) / (cd * self.area) ** 2
+        return self.drop_per_inv_cd2 * flow * magnitude * inverse_cd_squared(self.ratio_per_flow * magnitude)

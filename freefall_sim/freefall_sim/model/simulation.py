@@ -238,14 +238,18 @@ class Simulation:
         self._restart()
 
     # ----- time -----------------------------------------------------------------------------------
-    def advance_to(self, t_end: float) -> list[LockEvent]:
-        """Integrate to ``t_end`` (s); returns the down-locks that happened on the way."""
+    def advance_to(self, t_end: float, until_locked: Sequence[str] = ()) -> list[LockEvent]:
+        """Integrate to ``t_end`` (s), or only until every gear of ``until_locked`` is down-locked (then the
+        time is that last lock's); returns the down-locks that happened on the way."""
         if t_end < self.t:
             raise ValueError(f"cannot go back in time from {self.t} to {t_end}")
         events = []
+        waiting = [GEAR_IDS.index(g) for g in until_locked]
         while True:
             if self._pending is not None and self._pending[0] <= t_end:
                 events.append(self._lock(*self._pending))
+                if waiting and all(self.system.gears[i].phase is Phase.DOWNLOCKED for i in waiting):
+                    return events
                 continue
             if self._segment is not None and self._segment[1] >= t_end:
                 if t_end > self.t:

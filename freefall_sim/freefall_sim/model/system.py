@@ -241,6 +241,7 @@ class FreefallSystem:
     # ----- dynamics -------------------------------------------------------------------------------
     def rhs(self, t: float, y: np.ndarray) -> np.ndarray:
         """dy/dt of the whole rig."""
+        y = y.tolist()  # indexing a list is several times cheaper than indexing an ndarray
         dy = [0.0] * STATE_SIZE
         flight = self.flight
         p_manifold = self.manifold_storage.pressure(y[MANIFOLD], self.manifold_volume)
@@ -249,8 +250,9 @@ class FreefallSystem:
             b = i * GEAR_SIZE
             alpha, omega = y[b + ANGLE], y[b + OMEGA]
             act = gear.actuator
-            stroke, ds_dalpha = self.stroke(gear, alpha)
             moving = gear.phase is Phase.IN_TRANSIT
+            stroke, ds_dalpha = (gear.locked_stroke, 0.0) if gear.phase is Phase.DOWNLOCKED \
+                else act.stroke_and_rate(alpha)
             v_ext, v_ret = act.chamber_volumes(stroke)
             p_ext = gear.chamber_storage.pressure(y[b + EXT], v_ext)
             p_ret = gear.chamber_storage.pressure(y[b + RET], v_ret)
