@@ -84,8 +84,14 @@ def test_live_verdict_and_replay_of_its_bag_agree_exactly(nodes):
         assert gear["kinetic_energy_at_lock"] == event.kinetic_energy_at_lock
         assert gear["detail"] == event.detail
     assert replayed["recorded_report"]["summary"] == live.summary
-    # and the times are the model's (tick resolution)
-    assert live.events[0].extension_time == pytest.approx(6.848, abs=TICK + 1e-3)
+    # and the times and energies are the model's own (the sim sends its solver-located lock), not tick-rounded:
+    # equal to an offline run to 1e-4 (the rig idled before the release, with its seals leaking a little)
+    from freefall_sim.model import FlightCondition, load_nominal, run_extension
+    params = load_nominal()
+    offline = run_extension(params, FlightCondition.nominal(params)).gears
+    for event in live.events:
+        assert event.extension_time == pytest.approx(offline[event.gear_id].extension_time, rel=1e-4)
+        assert event.kinetic_energy_at_lock == pytest.approx(offline[event.gear_id].kinetic_energy_at_lock, rel=1e-4)
 
 
 def test_bag_opens_with_an_independent_reader_and_holds_every_tick(nodes):

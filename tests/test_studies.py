@@ -42,9 +42,14 @@ def test_default_optimization_converges_inside_the_bounds_and_lowers_the_lock_en
 def test_a_different_start_reaches_the_same_optimum(paper_optimum):
     other = optimize(paper_study(), initial=[2.0e-3, 3.8e-3])
     assert other.success
-    for key, value in paper_optimum.optimum.items():
-        assert other.optimum[key] == pytest.approx(value, rel=0.01), key
+    # the same lock energy and the same damper (restrictor 2) ...
     assert other.final["objective"] == pytest.approx(paper_optimum.final["objective"], rel=0.002)
+    retract = "nose_gear.restrictor_retract_diameter"
+    assert other.optimum[retract] == pytest.approx(paper_optimum.optimum[retract], rel=0.002)
+    # ... while restrictor 1 is only weakly determined: along the active time bound the lock energy changes by
+    # ~0.1% over its whole upper range, so both runs stop somewhere in it (docs/model.md explains why)
+    extend = "nose_gear.restrictor_extend_diameter"
+    assert min(other.optimum[extend], paper_optimum.optimum[extend]) > 3.5e-3
 
 
 def test_all_gear_study_minimizes_the_largest_lock_energy():

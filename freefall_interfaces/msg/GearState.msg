@@ -12,3 +12,7 @@ bool uplock_sensor          # uplock proximity sensor as reported (a sensor faul
 bool downlock_sensor        # downlock proximity sensor as reported
 float64 actuator_stroke     # m, actuator travel since the gear-up position (0 up-locked, full stroke locked)
 float64 actuator_force      # N, P_ext A_ext - P_ret A_ret (Eq. 21); + pushes the gear toward extension
+# Extension (appended to the contract's fields): the solver locates the down-lock inside a tick, so these are
+# exact where the tick-sampled fields above are not. Both 0 until this gear's current extension has locked.
+float64 extension_time      # s, release to down-lock
+float64 kinetic_energy_at_lock  # J, just before the down-lock engaged

@@ -7,9 +7,10 @@ A *state* is anything shaped like ``freefall_interfaces/RigState`` (an rclpy mes
 deserializes): ``header.stamp.sec/nanosec`` and ``gears[i].{gear_id, phase, angle, angular_velocity,
 kinetic_energy, uplock_sensor, downlock_sensor}`` plus ``hydraulics.actuators[i].{extend,retract}_chamber_pressure``.
 
-Timing is at the sim's tick resolution: a gear is released at the stamp of its last up-locked state (the release
-applies at the start of the next tick) and locked at the stamp of its first down-locked state; its kinetic
-energy at lock is that of its last state in transit (just before the lock).
+A gear is released at the stamp of its last up-locked state (the release applies at the start of the next tick).
+Its extension time and kinetic energy at lock are the sim's own, located by the solver inside the tick
+(``GearState.extension_time`` / ``kinetic_energy_at_lock``); for a state stream without them (another source),
+the tick-resolution values: the stamp of the first down-locked state and the energy of the last state in transit.
 """
 
 from __future__ import annotations
@@ -186,7 +187,11 @@ class ExtensionJudge:
                                           actuator.retract_chamber_pressure)
             limits = self.limits[gear_id]
             if gear.phase == DOWNLOCKED and track.release_time is not None:
-                track.verdict = judge_gear(gear_id, limits, track.release_time, now, now, track.last_transit_energy,
+                lock_time, energy = now, track.last_transit_energy
+                exact = getattr(gear, "extension_time", 0.0)  # the sim's solver-located lock, when it sends it
+                if exact > 0.0:
+                    lock_time, energy = track.release_time + exact, gear.kinetic_energy_at_lock
+                track.verdict = judge_gear(gear_id, limits, track.release_time, lock_time, now, energy,
                                            track.peak_angular_velocity, track.peak_pressure)
             else:
                 start = track.release_time if track.release_time is not None else track.commanded_at

@@ -331,11 +331,14 @@ class SimNode(Node):
         state = RigState()
         state.header.stamp = stamp
         state.header.frame_id = "aircraft"
+        locks = [history.lock for history in core.simulation.histories]
         state.gears = [GearState(gear_id=g, phase=int(o.phase), angle=o.angle, angular_velocity=o.angular_velocity,
                                  kinetic_energy=o.kinetic_energy, uplock_sensor=o.uplock_sensor,
                                  downlock_sensor=o.downlock_sensor, actuator_stroke=o.actuator_stroke,
-                                 actuator_force=o.actuator_force)
-                       for g, o in zip(names.GEAR_IDS, outputs)]
+                                 actuator_force=o.actuator_force,
+                                 extension_time=lock.extension_time if lock else 0.0,
+                                 kinetic_energy_at_lock=lock.kinetic_energy_at_lock if lock else 0.0)
+                       for g, o, lock in zip(names.GEAR_IDS, outputs, locks)]
         state.hydraulics = HydraulicState(
             reservoir_pressure=system.reservoir_pressure, fluid_temperature=fluid.temperature,
             fluid_density=fluid.density, fluid_viscosity=fluid.dynamic_viscosity,
