@@ -84,14 +84,16 @@ def test_live_verdict_and_replay_of_its_bag_agree_exactly(nodes):
         assert gear["kinetic_energy_at_lock"] == event.kinetic_energy_at_lock
         assert gear["detail"] == event.detail
     assert replayed["recorded_report"]["summary"] == live.summary
-    # and the times and energies are the model's own (the sim sends its solver-located lock), not tick-rounded:
-    # equal to an offline run to 1e-4 (the rig idled before the release, with its seals leaking a little)
+    # and the times and energies are the model's own (the sim sends its solver-located lock), not tick-rounded
+    # (a tick's sampling would be ~0.5 J off at the nose): equal to an offline run to 1e-4 in time and 0.02 J in
+    # energy (the rig idled before the release, its seals leaking a little, and a main gear's lock energy is
+    # the small remainder of ~7.6 kJ of weight work and damping)
     from freefall_sim.model import FlightCondition, load_nominal, run_extension
     params = load_nominal()
     offline = run_extension(params, FlightCondition.nominal(params)).gears
     for event in live.events:
         assert event.extension_time == pytest.approx(offline[event.gear_id].extension_time, rel=1e-4)
-        assert event.kinetic_energy_at_lock == pytest.approx(offline[event.gear_id].kinetic_energy_at_lock, rel=1e-4)
+        assert event.kinetic_energy_at_lock == pytest.approx(offline[event.gear_id].kinetic_energy_at_lock, abs=0.02)
 
 
 def test_bag_opens_with_an_independent_reader_and_holds_every_tick(nodes):
