@@ -37,5 +37,12 @@
         </defaultUnicastLocatorList>
       </rtps>
     </participant>
+    <!-- Writers announce their history every 0.1 s (default 3 s), so a reader asks for a lost sample while the
+         writer still holds it: freefall_sim's fast mode publishes ~1 kHz. -->
+    <data_writer profile_name="freefall_writer" is_default_profile="true">
+      <times>
+        <heartbeatPeriod><sec>0</sec><nanosec>100000000</nanosec></heartbeatPeriod>
+      </times>
+    </data_writer>
   </profiles>
 </dds>

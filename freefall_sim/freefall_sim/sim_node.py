@@ -62,6 +62,11 @@ MODES = ("realtime", "fast", "lockstep")
 QOS_DEPTH = 10  # contract: reliable, keep-last 10
 DIAGNOSTICS_PERIOD = 1.0  # s of wall time
 MAX_STEP_TICKS = 1_000_000
+# Writer history of the tick topics in fast and lockstep modes, where ticks come back to back (~1 kHz): a lost
+# UDP datagram is re-sent from the writer's history when the reader asks (at the next heartbeat, 0.1 s in
+# setup/fastdds_loopback.xml), so the history must hold more than that long; 10 (the contract's depth, kept in
+# realtime mode) lasts 10 ms there. Subscribers see no difference but the holes that do not appear.
+BURST_DEPTH = 2000
 # Fast mode sleeps this long between ticks: a real sleep hands the GIL to the executor thread (commands,
 # services); without it the stepping thread, which drops the GIL only inside rclpy calls, starves it.
 FAST_MODE_YIELD = 1e-4  # s
@@ -112,10 +117,11 @@ class SimNode(Node):
         self._reset_done = threading.Event()
         self._rebase = False  # set when real_time_factor changes: the realtime schedule restarts
 
-        self._state_pub = self.create_publisher(RigState, names.RIG_STATE, QOS_DEPTH)
-        self._joint_pub = self.create_publisher(JointState, names.JOINT_STATES, QOS_DEPTH)
+        depth = QOS_DEPTH if self.mode == "realtime" else BURST_DEPTH
+        self._state_pub = self.create_publisher(RigState, names.RIG_STATE, depth)
+        self._joint_pub = self.create_publisher(JointState, names.JOINT_STATES, depth)
         self._diag_pub = self.create_publisher(DiagnosticArray, names.DIAGNOSTICS, QOS_DEPTH)
-        self._clock_pub = self.create_publisher(Clock, names.CLOCK, QOS_DEPTH) if self.mode != "realtime" else None
+        self._clock_pub = self.create_publisher(Clock, names.CLOCK, depth) if self.mode != "realtime" else None
         self.create_subscription(ReleaseCommand, names.CMD_RELEASE, self._on_release, QOS_DEPTH)
         self.create_subscription(FlightConditionMsg, names.CMD_FLIGHT_CONDITION, self._on_flight_condition,
                                  QOS_DEPTH)
