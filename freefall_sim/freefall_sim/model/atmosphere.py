@@ -32,8 +32,3 @@ def isa(pressure_altitude: float) -> tuple[float, float, float]:
         pressure = _TROPOPAUSE_PRESSURE * math.exp(-STANDARD_GRAVITY * (h - TROPOPAUSE_ALTITUDE)
                                                    / (GAS_CONSTANT_AIR * temperature))
     return temperature, pressure, pressure / (GAS_CONSTANT_AIR * temperature)
-
-
-def air_density(pressure_altitude: float) -> float:
-    """ISA air density (kg/m^3) at a pressure altitude (m)."""
-    return isa(pressure_altitude)[2]
