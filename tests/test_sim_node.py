@@ -283,11 +283,18 @@ def test_fuzzed_commands_neither_crash_nor_corrupt_the_node(start_sim):
                                                            "angle_of_attack", "normal_load_factor"))
     # after a reset the node still flies a nominal extension exactly
     assert client.reset().success
+    reset_mark = len(client.snapshot())
     client.set_flight_condition(true_airspeed=90.0, pressure_altitude=1524.0, roll=0.0, pitch=0.0698,
                                 angle_of_attack=0.0698, normal_load_factor=1.0)
-    start = len(client.snapshot())
-    client.wait_for(lambda: len(client.snapshot()) > start + 5, 10, "states")
-    mark = len(client.snapshot())
+    # commands on different topics have no order: wait until the nominal condition is in force
+    # (and a state with every gear up-locked: the stream after it is all post-reset)
+    nominal = client.wait_for_state(lambda s: s.flight_condition.normal_load_factor == 1.0
+                                    and s.flight_condition.true_airspeed == 90.0 and s.flight_condition.roll == 0.0
+                                    and s.flight_condition.pitch == 0.0698
+                                    and s.flight_condition.pressure_altitude == 1524.0
+                                    and all(g.phase == UPLOCKED for g in s.gears), 10,
+                                    "the nominal flight condition, gears up", after=reset_mark)
+    mark = client.snapshot().index(nominal) + 1
     client.release()
     client.wait_for_state(all_locked, 60, "all gears down-locked", after=mark)
     measured = extension_times(client.snapshot()[mark:])

@@ -13,7 +13,6 @@ import time
 from datetime import datetime, timezone
 from pathlib import Path
 
-import rclpy
 from builtin_interfaces.msg import Time
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from freefall_interfaces.msg import (
@@ -27,7 +26,6 @@ from freefall_interfaces.msg import (
 )
 from freefall_interfaces.srv import Record
 from rcl_interfaces.msg import ParameterDescriptor
-from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 from rclpy.serialization import deserialize_message
@@ -47,6 +45,7 @@ from freefall_monitor.checks import (
 )
 from freefall_monitor.recorder import BagRecorder
 from freefall_sim import names
+from freefall_sim.ros_common import StartupError, run_node, time_msg
 
 # Every recorded topic and its message class (the ROS type names are names.TOPIC_TYPES).
 RECORDED_TOPICS = {names.RIG_STATE: RigState, names.JOINT_STATES: JointState, names.CLOCK: Clock,
@@ -61,19 +60,10 @@ SUBSCRIPTION_DEPTH = 10_000
 LATCHED = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.TRANSIENT_LOCAL)
 
 
-class StartupError(RuntimeError):
-    """The node cannot start with these parameters (the message names the bad one)."""
-
-
-def _time_msg(seconds: float) -> Time:
-    sec = math.floor(seconds)
-    return Time(sec=int(sec), nanosec=min(int(round((seconds - sec) * 1e9)), 999_999_999))
-
-
 def lock_event_msg(verdict: GearVerdict, stamp: Time) -> LockEvent:
     """A verdict as the contract's LockEvent."""
-    msg = LockEvent(gear_id=verdict.gear_id, release_time=_time_msg(verdict.release_time),
-                    lock_time=_time_msg(verdict.lock_time) if verdict.locked else Time(),
+    msg = LockEvent(gear_id=verdict.gear_id, release_time=time_msg(verdict.release_time),
+                    lock_time=time_msg(verdict.lock_time) if verdict.locked else Time(),
                     extension_time=verdict.extension_time, kinetic_energy_at_lock=verdict.kinetic_energy_at_lock,
                     peak_angular_velocity=verdict.peak_angular_velocity, peak_pressure=verdict.peak_pressure,
                     time_ok=verdict.time_ok, energy_ok=verdict.energy_ok, detail=verdict.detail)
@@ -286,24 +276,7 @@ class MonitorNode(Node):
 
 def main(args: list[str] | None = None) -> int:
     """Console entry point (``ros2 run freefall_monitor monitor_node``, ``freefall node monitor``)."""
-    rclpy.init(args=args)
-    try:
-        node = MonitorNode()
-    except StartupError as err:
-        print(f"freefall_monitor: refusing to start: {err}", flush=True)
-        rclpy.try_shutdown()
-        return 2
-    try:
-        rclpy.spin(node)
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
-    except Exception:  # a callback interrupted by the shutdown (SIGINT/SIGTERM) is not an error
-        if rclpy.ok():
-            raise
-    finally:
-        node.destroy_node()
-        rclpy.try_shutdown()
-    return 0
+    return run_node(MonitorNode, names.MONITOR_NODE, args)
 
 
 if __name__ == "__main__":

@@ -8,7 +8,6 @@ that time, whatever the wall-clock timing of the publisher.
 
 from __future__ import annotations
 
-import math
 import threading
 import time
 from collections.abc import Callable, Sequence
@@ -19,16 +18,11 @@ DEFAULT_TIMEOUT = 30.0  # s of wall time
 FLIGHT_FIELDS = ("true_airspeed", "pressure_altitude", "roll", "pitch", "angle_of_attack", "normal_load_factor")
 
 
-def _stamp(seconds: float):  # noqa: ANN202 - builtin_interfaces/Time
-    from builtin_interfaces.msg import Time
-
-    sec = math.floor(seconds)
-    return Time(sec=int(sec), nanosec=min(int(round((seconds - sec) * 1e9)), 999_999_999))
-
-
 def stamp_seconds(stamp) -> float:  # noqa: ANN001 - builtin_interfaces/Time
     """A message stamp in seconds."""
-    return stamp.sec + stamp.nanosec * 1e-9
+    from freefall_sim.ros_common import seconds_of
+
+    return seconds_of(stamp)
 
 
 class RigClient:
@@ -178,7 +172,9 @@ class RigClient:
     @staticmethod
     def _stamped(msg: object, at: float | None) -> None:
         if at is not None:
-            msg.header.stamp = _stamp(at)
+            from freefall_sim.ros_common import time_msg
+
+            msg.header.stamp = time_msg(at)
 
     # ----- services ---------------------------------------------------------------------------------
     def call(self, srv_type: type, service: str, request: object, timeout: float = DEFAULT_TIMEOUT) -> object:

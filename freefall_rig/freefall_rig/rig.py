@@ -193,8 +193,14 @@ class Rig:
         self.client.release(gear_ids, at=at)
 
     def set_flight_condition(self, at: float | None = None, **fields: float) -> None:
-        """Change fields of the flight condition in force (SI units, radians)."""
+        """Change fields of the flight condition in force (SI units, radians). Without ``at`` it returns once
+        the sim's state shows the new condition: commands on different topics have no order of their own, so a
+        release sent next would otherwise race it."""
         self.client.set_flight_condition(at=at, **fields)
+        if at is None and self.mode != "lockstep":
+            wanted = {k: float(v) for k, v in fields.items()}
+            self._wait(lambda: all(getattr(self.client.latest().flight_condition, k) == v for k, v in wanted.items()),
+                       "the new flight condition in the sim's state")
 
     def inject_fault(self, gear_id: str, fault: int | str, magnitude: float = 0.0, at: float | None = None) -> None:
         """Inject a FaultCommand (code or name, e.g. ``"UPLOCK_JAM"``); ``gear_id`` empty = all gears."""
@@ -202,6 +208,8 @@ class Rig:
 
         code = getattr(FaultCommand, fault) if isinstance(fault, str) else int(fault)
         self.client.fault(gear_id, code, magnitude, at=at)
+        if at is None and self.mode != "lockstep" and code != FaultCommand.CLEAR_ALL:  # as set_flight_condition
+            self._wait(lambda: code in self.client.latest().active_faults, f"fault {fault} in the sim's state")
 
     def reset(self) -> None:
         """All gears back to up-locked, faults cleared (the sim's reset service)."""

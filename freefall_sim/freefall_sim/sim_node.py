@@ -24,7 +24,6 @@ import time
 from collections import deque
 from collections.abc import Callable
 
-import rclpy
 from builtin_interfaces.msg import Time
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from freefall_interfaces.msg import (
@@ -39,7 +38,6 @@ from freefall_interfaces.msg import FlightCondition as FlightConditionMsg
 from freefall_interfaces.srv import Step
 from rcl_interfaces.msg import FloatingPointRange, ParameterDescriptor, SetParametersResult
 from rclpy.exceptions import InvalidParameterValueException
-from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 from rosgraph_msgs.msg import Clock
@@ -47,6 +45,7 @@ from sensor_msgs.msg import JointState
 from std_srvs.srv import Trigger
 
 from freefall_sim import names
+from freefall_sim.ros_common import StartupError, run_node, seconds_of, time_msg
 from freefall_sim.model import ParameterError, load_parameters
 from freefall_sim.model.params import ParameterSet
 from freefall_sim.rig_core import (
@@ -70,19 +69,6 @@ BURST_DEPTH = 2000
 # Fast mode sleeps this long between ticks: a real sleep hands the GIL to the executor thread (commands,
 # services); without it the stepping thread, which drops the GIL only inside rclpy calls, starves it.
 FAST_MODE_YIELD = 1e-4  # s
-
-
-def _time_msg(seconds: float) -> Time:
-    sec = math.floor(seconds)
-    return Time(sec=int(sec), nanosec=min(int(round((seconds - sec) * 1e9)), 999_999_999))
-
-
-def _seconds(stamp: Time) -> float:
-    return stamp.sec + stamp.nanosec * 1e-9
-
-
-class StartupError(RuntimeError):
-    """The node cannot start with these parameters (the message names the bad one)."""
 
 
 class SimNode(Node):
@@ -210,7 +196,7 @@ class SimNode(Node):
         try:
             with self._lock:
                 command = build()
-                due = _seconds(stamp)
+                due = seconds_of(stamp)
                 self._arrivals += 1
                 if due <= self._now():
                     self.core.submit(command)
@@ -263,7 +249,7 @@ class SimNode(Node):
             for _ in range(request.ticks):
                 self._tick()
             response.success, response.message = True, f"{request.ticks} tick(s)"
-        response.sim_time = _time_msg(self.core.time)
+        response.sim_time = time_msg(self.core.time)
         return response
 
     # ----- stepping -------------------------------------------------------------------------------
@@ -325,7 +311,7 @@ class SimNode(Node):
     def _stamp(self) -> Time:
         if self.mode == "realtime":
             return self.get_clock().now().to_msg()
-        return _time_msg(self.core.time)
+        return time_msg(self.core.time)
 
     def _publish_state(self, outputs: list) -> None:
         stamp = self._stamp()
@@ -412,24 +398,7 @@ class SimNode(Node):
 
 def main(args: list[str] | None = None) -> int:
     """Console entry point (``ros2 run freefall_sim sim_node``, ``freefall node sim``)."""
-    rclpy.init(args=args)
-    try:
-        node = SimNode()
-    except StartupError as err:
-        print(f"freefall_sim: refusing to start: {err}", flush=True)
-        rclpy.try_shutdown()
-        return 2
-    try:
-        rclpy.spin(node)
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
-    except Exception:  # a callback interrupted by the shutdown (SIGINT/SIGTERM) is not an error
-        if rclpy.ok():
-            raise
-    finally:
-        node.destroy_node()
-        rclpy.try_shutdown()
-    return 0
+    return run_node(SimNode, names.SIM_NODE, args)
 
 
 if __name__ == "__main__":

@@ -274,8 +274,11 @@ class FreefallSystem:
                 hydraulic = act.force(p_ext, p_ret) * ds_dalpha if self.hydraulics else 0.0
                 spring = body.lock_spring(alpha)
                 friction = body.viscous_friction * gear.faults.friction_multiplier * omega
+                net = weight + drag + hydraulic + spring - friction
+                if alpha <= 0.0 and omega <= 0.0 and net < 0.0:
+                    net = 0.0  # released but pushed up (e.g. near 0 g): it rests on its stowed stop
                 dy[b + ANGLE] = omega
-                dy[b + OMEGA] = (weight + drag + hydraulic + spring - friction) / body.moment_of_inertia
+                dy[b + OMEGA] = net / body.moment_of_inertia
                 dy[b + W_WEIGHT] = weight * omega
                 dy[b + W_DRAG] = drag * omega
                 dy[b + W_ACT] = hydraulic * omega
@@ -300,8 +303,12 @@ class FreefallSystem:
         omega = y[b + OMEGA]
         phase = gear.phase
         force = gear.actuator.force(p_ext, p_ret) if self.hydraulics else 0.0
+        if phase is not Phase.IN_TRANSIT:  # held by a lock: exactly there and at rest (no interpolation noise)
+            omega, angle = 0.0, EXTENDED_ANGLE if phase is Phase.DOWNLOCKED else 0.0
+        else:
+            angle = float(y[b + ANGLE])
         return GearOutputs(
-            phase=phase, angle=float(y[b + ANGLE]), angular_velocity=float(omega),
+            phase=phase, angle=angle, angular_velocity=float(omega),
             kinetic_energy=0.5 * gear.body.moment_of_inertia * omega * omega,
             actuator_stroke=stroke, actuator_force=force, actuator_torque=force * ds_dalpha,
             extend_chamber_pressure=p_ext, retract_chamber_pressure=p_ret,
