@@ -159,7 +159,7 @@ class ExtensionJudge:
         """Feed one state; returns the gear verdicts that became final with it, and the report if now due."""
         now = stamp_of(state)
         previous, self._previous = self._previous, state
-        if previous is not None and self._all_done() and all(g.phase == UPLOCKED for g in state.gears) and any(
+        if previous is not None and self._reported and all(g.phase == UPLOCKED for g in state.gears) and any(
                 g.phase != UPLOCKED for g in previous.gears):
             self.reset()  # the rig was reset: a new extension starts
             self._previous = state
@@ -207,9 +207,6 @@ class ExtensionJudge:
             verdicts = [t.verdict for t in self._tracks.values() if t.verdict is not None]
             report = Report(verdicts, now)
         return finished, report
-
-    def _all_done(self) -> bool:
-        return self._reported
 
     def reset(self) -> None:
         """Forget the current extension."""

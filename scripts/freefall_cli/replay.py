@@ -61,6 +61,22 @@ def replay_document(bag: Path) -> tuple[dict, object]:
     return document, result
 
 
+def plot_recording(bag: Path, result, out_dir: Path, title_suffix: str = "") -> list[Path]:  # noqa: ANN001
+    """The replay plots of a recording's last extension, time from its first release, with the recorded limits."""
+    from freefall_cli.plots import plot_series
+    from freefall_monitor.checks import DEFAULT_LIMITS
+    from freefall_monitor.replay import recorded_limits
+
+    report = result.reports[-1]
+    origin = min(v.release_time for v in report.verdicts)
+    series = dict(result.series)
+    series["time"] = [t - origin for t in series["time"]]
+    limits = recorded_limits(bag) or DEFAULT_LIMITS
+    return plot_series(series, out_dir, title_suffix=title_suffix,
+                       lock_times={v.gear_id: v.lock_time - origin for v in report.verdicts if v.locked},
+                       energy_limits={g: (lim.lock_energy_min, lim.lock_energy_max) for g, lim in limits.items()})
+
+
 def run_replay(args: argparse.Namespace) -> int:
     """Print the recomputed verdict; 0 if it passed, 1 if not."""
     from freefall_monitor.recorder import ReaderError
@@ -72,19 +88,7 @@ def run_replay(args: argparse.Namespace) -> int:
         raise CliError(f"{bag}: cannot read ({err}); if its writer was killed, run: freefall bag recover "
                        f"{bag}") from None
     if args.plot:
-        from freefall_cli.plots import plot_series
-        from freefall_monitor.replay import recorded_limits
-        from freefall_monitor.checks import DEFAULT_LIMITS
-
-        report = result.reports[-1]
-        origin = min(v.release_time for v in report.verdicts)
-        series = dict(result.series)
-        series["time"] = [t - origin for t in series["time"]]
-        limits = recorded_limits(bag) or DEFAULT_LIMITS
-        locks = {v.gear_id: v.lock_time - origin for v in report.verdicts if v.locked}
-        document["plots"] = [str(p) for p in plot_series(
-            series, Path(args.plot), lock_times=locks,
-            energy_limits={g: (lim.lock_energy_min, lim.lock_energy_max) for g, lim in limits.items()})]
+        document["plots"] = [str(p) for p in plot_recording(bag, result, Path(args.plot))]
     if args.json:
         json.dump(document, sys.stdout, indent=2)
         print()

@@ -50,20 +50,10 @@ def run(args: argparse.Namespace) -> int:
     result = run_scenario(scenario, mode=mode, bag=bag)
     document = result.document()
     if not args.no_plots and result.reports:
-        from freefall_cli.replay import replay_document
-        from freefall_cli.plots import plot_series
-        from freefall_monitor.checks import DEFAULT_LIMITS
-        from freefall_monitor.replay import recorded_limits
+        from freefall_cli.replay import plot_recording, replay_document
 
         _, replayed = replay_document(bag)
-        report = replayed.reports[-1]
-        origin = min(v.release_time for v in report.verdicts)
-        series = dict(replayed.series)
-        series["time"] = [t - origin for t in series["time"]]
-        limits = recorded_limits(bag) or DEFAULT_LIMITS
-        plots = plot_series(series, out_dir / "plots", title_suffix=f" - {scenario.name}",
-                            lock_times={v.gear_id: v.lock_time - origin for v in report.verdicts if v.locked},
-                            energy_limits={g: (lim.lock_energy_min, lim.lock_energy_max) for g, lim in limits.items()})
+        plots = plot_recording(bag, replayed, out_dir / "plots", title_suffix=f" - {scenario.name}")
         document["plots"] = [str(p) for p in plots]
     if args.json:
         json.dump(document, sys.stdout, indent=2)

@@ -78,6 +78,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
 def run(args: argparse.Namespace) -> int:
     """Run the extension and print/write what was asked; 0 when every released gear locked, else 1."""
     from freefall_sim.model.extension import run_extension
+    from freefall_sim.model.params import parse_assignment
     from freefall_sim.model.simulation import DEFAULT_METHOD, DEFAULT_RTOL
     from freefall_sim.names import GEAR_IDS
 
@@ -102,7 +103,7 @@ def run(args: argparse.Namespace) -> int:
         "gears": {g: r.summary() for g, r in result.gears.items() if g in released},
         "energy_audit": {g: r.audit for g, r in result.gears.items() if g in released},
         "inputs": {"flight_condition": flight.as_dict(), "params_file": args.params,
-                   "overrides": dict(a.split("=", 1) for a in args.assignments),
+                   "overrides": dict(parse_assignment(a) for a in args.assignments),
                    "parameter_fingerprint": params.fingerprint(), "released_gears": list(gear_ids),
                    "solver": {"method": method, "rtol": rtol}},
         "run": {"simulated_time": result.simulated_time, "wall_time": result.wall_time,

@@ -251,8 +251,7 @@ class FreefallSystem:
             alpha, omega = y[b + ANGLE], y[b + OMEGA]
             act = gear.actuator
             moving = gear.phase is Phase.IN_TRANSIT
-            stroke, ds_dalpha = (gear.locked_stroke, 0.0) if gear.phase is Phase.DOWNLOCKED \
-                else act.stroke_and_rate(alpha)
+            stroke, ds_dalpha = self.stroke(gear, alpha)
             v_ext, v_ret = act.chamber_volumes(stroke)
             p_ext = gear.chamber_storage.pressure(y[b + EXT], v_ext)
             p_ret = gear.chamber_storage.pressure(y[b + RET], v_ret)
