@@ -29,3 +29,5 @@ export PYTHONPATH="$FREEFALL_ROOT/scripts${PYTHONPATH:+:$PYTHONPATH}"
 # One BLAS/OpenMP thread: the model's 35x35 Jacobian LU gains nothing from more, and with one thread everywhere
 # a case gives bit-identical results serially, in a process pool or on a Dask worker (which also uses one).
 export OPENBLAS_NUM_THREADS=1 OMP_NUM_THREADS=1 MKL_NUM_THREADS=1
+# The model's compiled kernels (numba) are cached here, one folder per version of the model's sources.
+export NUMBA_CACHE_DIR="$FREEFALL_ROOT/.cache/numba"

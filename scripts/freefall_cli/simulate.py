@@ -66,7 +66,8 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     o.add_argument("--max-time", type=float, default=60.0, metavar="S",
                    help="give up on a gear this long after the release (default 60 s)")
     o.add_argument("--rtol", type=float, help="solver relative tolerance (default: the model's)")
-    o.add_argument("--method", choices=("Radau", "BDF", "LSODA", "RK45"), help="scipy solver (default Radau)")
+    o.add_argument("--method", choices=("Radau", "scipy-Radau", "BDF", "LSODA", "RK45"),
+                   help="solver: Radau, the model's compiled Radau IIA (default), or one of scipy's")
     o.add_argument("--json", action="store_true", help="print one JSON object (the contract's shape)")
     o.add_argument("--csv", metavar="FILE", help="write the time series (SI units) to FILE")
     o.add_argument("--plot", metavar="DIR", help="write PNG plots (angles, velocities, energies, pressures, flows)")

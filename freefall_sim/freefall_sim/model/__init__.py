@@ -1,4 +1,4 @@
-"""The free-fall model: pure Python (numpy/scipy), no ROS.
+"""The free-fall model: Python (numpy/scipy) with its equations compiled by numba, no ROS.
 
 Elements (fluid, atmosphere, orifice, tube, actuator, gear, aero) compose into a :class:`FreefallSystem`
 (one ODE for the three gears and their circuit), advanced by a :class:`Simulation` (stiff solver, chunked

@@ -21,12 +21,64 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
+import numpy as np
+
 from freefall_sim.model.gear import EXTENDED_ANGLE
+from freefall_sim.model.jit import kernel
 from freefall_sim.model.params import ParameterError
 from freefall_sim.model.smooth import softplus
 
 MIN_TORQUE_ARM = 0.01  # m: below this the actuator is near toggle and the geometry is refused
 _EXTERNAL_LEAK_KNEE = 1e3  # Pa, width of the smooth switch-off of external leakage below ambient
+# An actuator's constants, in the order the actuator_* kernels read them from its block.
+ACTUATOR_CONSTANTS = ("gear_attachment_radius", "gear_attachment_angle", "structure_x", "structure_y",
+                      "length_retracted", "full_stroke", "extend_area", "retract_area", "dead_volume",
+                      "internal_leakage", "external_leakage")
+ACTUATOR_SIZE = len(ACTUATOR_CONSTANTS)
+(_RHO, _BETA, _SX, _SY, _L0, _FULL_STROKE, ACTUATOR_EXTEND_AREA, ACTUATOR_RETRACT_AREA, _V_DEAD, _C_IP,
+ _C_EP) = range(ACTUATOR_SIZE)
+
+
+@kernel
+def actuator_length_and_arm(alpha: float, c: np.ndarray, o: int) -> tuple[float, float]:
+    """Actuator length l (m) and torque arm r = dl/dalpha (m/rad) at gear angle ``alpha``."""
+    rho, phase = c[o + _RHO], c[o + _BETA] - alpha
+    gx, gy = rho * math.cos(phase), rho * math.sin(phase)
+    dx, dy = gx - c[o + _SX], gy - c[o + _SY]
+    length = math.hypot(dx, dy)
+    # d(g)/dalpha = rho (sin(phase), -cos(phase))
+    return length, (dx * rho * math.sin(phase) - dy * rho * math.cos(phase)) / length
+
+
+@kernel
+def actuator_stroke_and_rate(alpha: float, c: np.ndarray, o: int) -> tuple[float, float]:
+    """Stroke from the gear-up position (m) and its rate per gear angle ds/dalpha = |r| (m/rad)."""
+    length, arm = actuator_length_and_arm(alpha, c, o)
+    return abs(length - c[o + _L0]), abs(arm)
+
+
+@kernel
+def actuator_chamber_volumes(stroke: float, c: np.ndarray, o: int) -> tuple[float, float]:
+    """Extend and retract chamber volumes (m^3) at ``stroke`` (m)."""
+    return (c[o + _V_DEAD] + c[o + ACTUATOR_EXTEND_AREA] * stroke,
+            c[o + _V_DEAD] + c[o + ACTUATOR_RETRACT_AREA] * (c[o + _FULL_STROKE] - stroke))
+
+
+@kernel
+def actuator_force(extend_pressure: float, retract_pressure: float, c: np.ndarray, o: int) -> float:
+    """Hydraulic force (N) pushing the gear toward extension, Eq. (21)."""
+    return extend_pressure * c[o + ACTUATOR_EXTEND_AREA] - retract_pressure * c[o + ACTUATOR_RETRACT_AREA]
+
+
+@kernel
+def actuator_leakages(extend_pressure: float, retract_pressure: float, ambient_pressure: float, multiplier: float,
+                      c: np.ndarray, o: int) -> tuple[float, float, float]:
+    """``(internal ext->ret, external from ext, external from ret)`` leakage flows (m^3/s), Eqs. (15)-(16)."""
+    internal = multiplier * c[o + _C_IP] * (extend_pressure - retract_pressure)
+    c_ep, knee = multiplier * c[o + _C_EP], _EXTERNAL_LEAK_KNEE
+    return (internal,
+            c_ep * knee * softplus((extend_pressure - ambient_pressure) / knee),
+            c_ep * knee * softplus((retract_pressure - ambient_pressure) / knee))
 
 
 @dataclass
@@ -49,6 +101,9 @@ class Actuator:
         if not self.rod_diameter < self.bore:
             raise ParameterError(f"{self.prefix}.actuator_rod_diameter ({self.rod_diameter:g} m) must be smaller "
                                  f"than {self.prefix}.actuator_bore ({self.bore:g} m)")
+        self.constants = np.zeros(ACTUATOR_SIZE)
+        self.constants[[_RHO, _BETA, _SX, _SY]] = (self.gear_attachment_radius, self.gear_attachment_angle,
+                                                    self.structure_x, self.structure_y)
         self.length_retracted = self.length_and_arm(0.0)[0]
         self.length_extended = self.length_and_arm(EXTENDED_ANGLE)[0]
         self.full_stroke = abs(self.length_extended - self.length_retracted)
@@ -62,35 +117,25 @@ class Actuator:
         cap = math.pi / 4.0 * self.bore ** 2
         annulus = cap - math.pi / 4.0 * self.rod_diameter ** 2
         self.extend_area, self.retract_area = (cap, annulus) if self.lengthens else (annulus, cap)
+        self.constants[:] = [getattr(self, name) for name in ACTUATOR_CONSTANTS]
 
     def length_and_arm(self, alpha: float) -> tuple[float, float]:
         """Actuator length l (m) and torque arm r = dl/dalpha (m/rad) at gear angle ``alpha``."""
-        rho, phase = self.gear_attachment_radius, self.gear_attachment_angle - alpha
-        gx, gy = rho * math.cos(phase), rho * math.sin(phase)
-        dx, dy = gx - self.structure_x, gy - self.structure_y
-        length = math.hypot(dx, dy)
-        # d(g)/dalpha = rho (sin(phase), -cos(phase))
-        return length, (dx * rho * math.sin(phase) - dy * rho * math.cos(phase)) / length
+        return actuator_length_and_arm(alpha, self.constants, 0)
 
     def stroke_and_rate(self, alpha: float) -> tuple[float, float]:
         """Stroke from the gear-up position (m) and its rate per gear angle ds/dalpha = |r| (m/rad)."""
-        length, arm = self.length_and_arm(alpha)
-        return abs(length - self.length_retracted), abs(arm)
+        return actuator_stroke_and_rate(alpha, self.constants, 0)
 
     def chamber_volumes(self, stroke: float) -> tuple[float, float]:
         """Extend and retract chamber volumes (m^3) at ``stroke`` (m)."""
-        return (self.dead_volume + self.extend_area * stroke,
-                self.dead_volume + self.retract_area * (self.full_stroke - stroke))
+        return actuator_chamber_volumes(stroke, self.constants, 0)
 
     def force(self, extend_pressure: float, retract_pressure: float) -> float:
         """Hydraulic force (N) pushing the gear toward extension, Eq. (21)."""
-        return extend_pressure * self.extend_area - retract_pressure * self.retract_area
+        return actuator_force(extend_pressure, retract_pressure, self.constants, 0)
 
     def leakages(self, extend_pressure: float, retract_pressure: float, ambient_pressure: float,
                  multiplier: float) -> tuple[float, float, float]:
         """``(internal ext->ret, external from ext, external from ret)`` leakage flows (m^3/s)."""
-        internal = multiplier * self.internal_leakage * (extend_pressure - retract_pressure)
-        c_ep, knee = multiplier * self.external_leakage, _EXTERNAL_LEAK_KNEE
-        return (internal,
-                c_ep * knee * softplus((extend_pressure - ambient_pressure) / knee),
-                c_ep * knee * softplus((retract_pressure - ambient_pressure) / knee))
+        return actuator_leakages(extend_pressure, retract_pressure, ambient_pressure, multiplier, self.constants, 0)

@@ -19,10 +19,51 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from functools import cached_property
 
+import numpy as np
+
+from freefall_sim.model.jit import kernel
 from freefall_sim.model.smooth import smoothstep
 
 PHASE_BLEND_HALF_WIDTH = math.radians(1.0)  # rad
+# The drag model's constants, in the order the drag kernels read them from its block (areas are C_D S, m^2).
+DRAG_CONSTANTS = ("length", "wheel_diameter", "cylinder_length", "rectangle_length", "exposure_start_angle",
+                  "wheels_out_angle", "wheels_drag_area", "cylinder_drag_area", "rectangle_drag_area")
+DRAG_SIZE = len(DRAG_CONSTANTS)
+(_LENGTH, _WHEEL_D, _CYL_L, _RECT_L, _A1, _A2, _S_WHEELS, _S_CYL, _S_RECT) = range(DRAG_SIZE)
+
+
+@kernel
+def drag_profile_length(alpha: float, c: np.ndarray, o: int) -> float:
+    """d_NLG (m), the drag profile length along the gear, Eq. (27)."""
+    c2 = math.cos(math.pi / 2 - c[o + _A2])
+    return (c[o + _WHEEL_D] + c[o + _CYL_L]
+            + c[o + _RECT_L] / (1.0 - c2) * (1.0 - c2 / math.cos(math.pi / 2 - alpha)))
+
+
+@kernel
+def nose_drag_torque(alpha: float, dynamic_pressure: float, angle_of_attack: float, c: np.ndarray, o: int,
+                     ) -> float:
+    """Extending drag torque G_NLG (N m) at gear angle ``alpha`` (rad), dynamic pressure (Pa) and angle of
+    attack (rad), for the drag model whose DRAG_CONSTANTS start at ``c[o]``."""
+    a1, a2, h = c[o + _A1], c[o + _A2], PHASE_BLEND_HALF_WIDTH
+    if alpha <= a1 - h or dynamic_pressure <= 0.0:
+        return 0.0
+    length, wheel_diameter = c[o + _LENGTH], c[o + _WHEEL_D]
+    d_wheels = dynamic_pressure * c[o + _S_WHEELS]
+    emerging = 0.0
+    if alpha < a2 + h:  # Eq. (25)
+        emerging = d_wheels * (length * a1 + wheel_diameter / 2.0 * (1.0 + (alpha - a1) / (a2 - a1)))
+    exposed = 0.0
+    if alpha > a2 - h:  # Eqs. (24), (26)-(28)
+        inclination = max(math.sin(alpha - angle_of_attack), 0.0) ** 3
+        drag = d_wheels + dynamic_pressure * (c[o + _S_CYL] + c[o + _S_RECT]) * inclination
+        d = drag_profile_length(alpha, c, o)
+        arm = length + wheel_diameter / 2.0 - d + 2.0 / 3.0 * d
+        exposed = drag * arm * math.sin(alpha - angle_of_attack)
+    w = smoothstep(alpha, a2 - h, a2 + h)
+    return smoothstep(alpha, a1 - h, a1 + h) * ((1.0 - w) * emerging + w * exposed)
 
 
 @dataclass(frozen=True)
@@ -49,30 +90,17 @@ class NoseGearDrag:
                 self.cylinder_drag_coefficient * self.cylinder_length * self.cylinder_diameter,
                 self.rectangle_drag_coefficient * self.rectangle_length * self.rectangle_width)
 
+    @cached_property
+    def constants(self) -> np.ndarray:
+        """DRAG_CONSTANTS as the kernels read them."""
+        wheels, cylinder, rectangle = self.drag_areas()
+        return np.array([self.length, self.wheel_diameter, self.cylinder_length, self.rectangle_length,
+                         self.exposure_start_angle, self.wheels_out_angle, wheels, cylinder, rectangle])
+
     def profile_length(self, alpha: float) -> float:
         """d_NLG (m), the drag profile length along the gear, Eq. (27)."""
-        a2 = self.wheels_out_angle
-        c2 = math.cos(math.pi / 2 - a2)
-        return (self.wheel_diameter + self.cylinder_length
-                + self.rectangle_length / (1.0 - c2) * (1.0 - c2 / math.cos(math.pi / 2 - alpha)))
+        return drag_profile_length(alpha, self.constants, 0)
 
     def torque(self, alpha: float, dynamic_pressure: float, angle_of_attack: float) -> float:
         """Extending drag torque G_NLG (N m) at gear angle ``alpha`` (rad)."""
-        a1, a2, h = self.exposure_start_angle, self.wheels_out_angle, PHASE_BLEND_HALF_WIDTH
-        if alpha <= a1 - h or dynamic_pressure <= 0.0:
-            return 0.0
-        wheels, cylinder, rectangle = self.drag_areas()
-        d_wheels = dynamic_pressure * wheels
-        emerging = 0.0
-        if alpha < a2 + h:  # Eq. (25)
-            emerging = d_wheels * (self.length * a1
-                                   + self.wheel_diameter / 2.0 * (1.0 + (alpha - a1) / (a2 - a1)))
-        exposed = 0.0
-        if alpha > a2 - h:  # Eqs. (24), (26)-(28)
-            inclination = max(math.sin(alpha - angle_of_attack), 0.0) ** 3
-            drag = d_wheels + dynamic_pressure * (cylinder + rectangle) * inclination
-            d = self.profile_length(alpha)
-            arm = self.length + self.wheel_diameter / 2.0 - d + 2.0 / 3.0 * d
-            exposed = drag * arm * math.sin(alpha - angle_of_attack)
-        w = smoothstep(alpha, a2 - h, a2 + h)
-        return smoothstep(alpha, a1 - h, a1 + h) * ((1.0 - w) * emerging + w * exposed)
+        return nose_drag_torque(alpha, dynamic_pressure, angle_of_attack, self.constants, 0)

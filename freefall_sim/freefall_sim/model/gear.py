@@ -16,12 +16,39 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from functools import cached_property
 
+import numpy as np
+
+from freefall_sim.model.jit import kernel
 from freefall_sim.model.smooth import smoothstep
 
 DOWNLOCK_ANGLE = math.radians(89.0)  # rad, contract: the down-lock engages here
 EXTENDED_ANGLE = math.pi / 2  # rad, where the lock holds the gear
 LOCK_SPRING_BLEND = math.radians(1.0)  # rad, half-width of the lock spring's engagement
+# A gear body's constants, in the order the gear_* kernels read them from its block.
+BODY_CONSTANTS = ("side", "mass", "cg_distance", "moment_of_inertia", "viscous_friction", "lock_spring_torque",
+                  "lock_spring_engage_angle")
+BODY_SIZE = len(BODY_CONSTANTS)
+(_SIDE, _MASS, _CG, BODY_INERTIA, BODY_FRICTION, _SPRING_TORQUE, _SPRING_ANGLE) = range(BODY_SIZE)
+
+
+@kernel
+def gear_weight_torque(alpha: float, gravity: float, load_factor: float, roll: float, pitch: float, c: np.ndarray,
+                       o: int) -> float:
+    """Extending torque of the apparent weight (N m), Eq. (17) nose / Eq. (18) mains, times n."""
+    weight_moment = load_factor * c[o + _MASS] * gravity * c[o + _CG]
+    side = c[o + _SIDE]
+    if side == 0.0:
+        return weight_moment * math.cos(roll) * math.cos(alpha - pitch)
+    return weight_moment * math.cos(pitch) * math.cos(alpha + side * roll)
+
+
+@kernel
+def gear_lock_spring(alpha: float, c: np.ndarray, o: int) -> float:
+    """Extending torque (N m) of the down-lock springs, engaging over +/-LOCK_SPRING_BLEND about their angle."""
+    engage = c[o + _SPRING_ANGLE]
+    return c[o + _SPRING_TORQUE] * smoothstep(alpha, engage - LOCK_SPRING_BLEND, engage + LOCK_SPRING_BLEND)
 
 
 @dataclass(frozen=True)
@@ -38,13 +65,15 @@ class GearBody:
     lock_spring_torque: float  # N m, down-lock spring's pull on the gear once engaged
     lock_spring_engage_angle: float  # rad, where the lock links start to pull (engagement spread over +/-1 deg)
 
+    @cached_property
+    def constants(self) -> np.ndarray:
+        """BODY_CONSTANTS as the kernels read them."""
+        return np.array([float(getattr(self, name)) for name in BODY_CONSTANTS])
+
     def weight_torque(self, alpha: float, gravity: float, load_factor: float, roll: float, pitch: float,
                       ) -> float:
         """Extending torque of the apparent weight (N m), Eq. (17) nose / Eq. (18) mains, times n."""
-        weight_moment = load_factor * self.mass * gravity * self.cg_distance
-        if self.side == 0:
-            return weight_moment * math.cos(roll) * math.cos(alpha - pitch)
-        return weight_moment * math.cos(pitch) * math.cos(alpha + self.side * roll)
+        return gear_weight_torque(alpha, gravity, load_factor, roll, pitch, self.constants, 0)
 
     def potential_drop(self, alpha: float, gravity: float, load_factor: float, roll: float, pitch: float,
                        ) -> float:
@@ -59,5 +88,4 @@ class GearBody:
         """Extending torque (N m) of the down-lock springs: they pull the lock links over centre in the last
         degrees of travel (not in the paper's model; it makes the lock robust to an uphill last few degrees
         when the aircraft is rolled)."""
-        return self.lock_spring_torque * smoothstep(alpha, self.lock_spring_engage_angle - LOCK_SPRING_BLEND,
-                                                    self.lock_spring_engage_angle + LOCK_SPRING_BLEND)
+        return gear_lock_spring(alpha, self.constants, 0)

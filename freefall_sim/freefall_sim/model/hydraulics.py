@@ -23,12 +23,36 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
+import numpy as np
+
 from freefall_sim.model.fluid import FluidState
-from freefall_sim.model.orifice import Orifice
+from freefall_sim.model.jit import kernel
+from freefall_sim.model.orifice import ORIFICE_SIZE, Orifice, orifice_pressure_drop
 from freefall_sim.model.smooth import softplus
-from freefall_sim.model.tube import Tube
+from freefall_sim.model.tube import TUBE_SIZE, Tube, tube_friction_and_inertance
 
 CAVITATION_KNEE = 5e3  # Pa: width of the smooth onset of the pressure floor (sharper only stiffens the ODE)
+# A bound line's constants: its restrictor's, its tube's, then its valve port's.
+LINE_RESTRICTOR, LINE_TUBE, LINE_PORT = 0, ORIFICE_SIZE, ORIFICE_SIZE + TUBE_SIZE
+LINE_SIZE = 2 * ORIFICE_SIZE + TUBE_SIZE
+
+
+@kernel
+def storage_pressure(stored: float, volume: float, bulk_modulus: float, floor: float) -> float:
+    """Pressure (Pa abs) of ``volume`` (m^3) holding ``stored`` (m^3) beyond the fill at ``floor`` (Pa abs),
+    with effective ``bulk_modulus`` (Pa)."""
+    return floor + CAVITATION_KNEE * softplus(bulk_modulus * stored / (volume * CAVITATION_KNEE))
+
+
+@kernel
+def line_flow_rate_of_change(flow: float, chamber_pressure: float, manifold_pressure: float, c: np.ndarray,
+                             o: int) -> float:
+    """dQ/dt (m^3/s^2) of a line's flow (positive out of the actuator), Eq. (4) with the drops, for the line
+    whose constants start at ``c[o]``."""
+    friction, inertance = tube_friction_and_inertance(flow, c, o + LINE_TUBE)
+    drops = (orifice_pressure_drop(flow, c, o + LINE_RESTRICTOR) + friction
+             + orifice_pressure_drop(flow, c, o + LINE_PORT))
+    return (chamber_pressure - manifold_pressure - drops) / inertance
 
 
 @dataclass
@@ -40,7 +64,7 @@ class Storage:
 
     def pressure(self, stored: float, volume: float) -> float:
         """Pressure (Pa abs) of ``volume`` (m^3) holding ``stored`` (m^3) beyond the floor's fill."""
-        return self.floor + CAVITATION_KNEE * softplus(self.bulk_modulus * stored / (volume * CAVITATION_KNEE))
+        return storage_pressure(stored, volume, self.bulk_modulus, self.floor)
 
     def stored_at(self, pressure: float, volume: float) -> float:
         """Inverse of :meth:`pressure` for a pressure above the floor (initial conditions)."""
@@ -61,9 +85,8 @@ class Line:
         self.restrictor.bind(fluid)
         self.tube.bind(fluid)
         self.valve_port.bind(fluid)
+        self.constants = np.concatenate([self.restrictor.constants, self.tube.constants, self.valve_port.constants])
 
     def flow_rate_of_change(self, flow: float, chamber_pressure: float, manifold_pressure: float) -> float:
         """dQ/dt (m^3/s^2) of the line flow (positive out of the actuator), Eq. (4) with the drops."""
-        friction, inertance = self.tube.friction_and_inertance(flow)
-        drops = self.restrictor.pressure_drop(flow) + friction + self.valve_port.pressure_drop(flow)
-        return (chamber_pressure - manifold_pressure - drops) / inertance
+        return line_flow_rate_of_change(flow, chamber_pressure, manifold_pressure, self.constants, 0)

@@ -16,15 +16,22 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
+import numpy as np
+
 from freefall_sim.model.fluid import FluidState
+from freefall_sim.model.jit import kernel
 from freefall_sim.model.smooth import smoothstep
 
 SHARP_EDGED_CD = 0.60  # Merritt (1967), the paper's value for sharp-edged restrictors and valve ports
 LAMINAR_DELTA = 0.2  # Cd = delta * sqrt(Re) for a sharp orifice in laminar flow (Merritt 1967)
 REGIME_BOUNDARY = 50.0  # D Re / L where the paper switches between Eqs. (12) and (13)
 _BLEND_LOW, _BLEND_HIGH = 40.0, 62.5  # blend window of D Re / L around the boundary
+# A bound orifice's constants, in the order orifice_pressure_drop reads them from its block.
+ORIFICE_CONSTANTS = ("sharp_edged", "k_turbulent", "q_laminar", "drop_per_inv_cd2", "ratio_per_flow")
+ORIFICE_SIZE = len(ORIFICE_CONSTANTS)
 
 
+@kernel
 def inverse_cd_squared(ratio: float) -> float:
     """1/Cd^2 of an orifice with length at D Re / L = ``ratio`` (> 0), Eqs. (12)-(13), blended across 50."""
     if ratio >= _BLEND_HIGH:
@@ -66,7 +73,7 @@ class Orifice:
         # Eqs. (12)-(14) per unit flow: D Re / L = ratio_per_flow |Q|; dp = drop_per_inv_cd2 Q |Q| / Cd^2
         self.ratio_per_flow = self.effective_diameter * self.re_per_flow / self.length if self.length > 0 else 0.0
         self.drop_per_inv_cd2 = self.rho / (2.0 * self.area ** 2)
-
+        self.constants = np.array([float(getattr(self, name)) for name in ORIFICE_CONSTANTS])
 
     def discharge_coefficient(self, flow: float) -> float:
         """Cd at this signed flow (m^3/s)."""
@@ -77,10 +84,16 @@ class Orifice:
 
     def pressure_drop(self, flow: float) -> float:
         """Pressure drop (Pa) across the orifice for a signed flow (m^3/s), from Eq. (11)."""
-        if self.sharp_edged:
-            # dp = rho/2 Q |Q| / (Cd A)^2 with Cd -> delta sqrt(Re) below Re ~ 9: dp = k Q sqrt(Q^2 + Q_lam^2)
-            return self.k_turbulent * flow * math.hypot(flow, self.q_laminar)
-        magnitude = abs(flow)
-        if magnitude == 0.0:
-            return 0.0
-        return self.drop_per_inv_cd2 * flow * magnitude * inverse_cd_squared(self.ratio_per_flow * magnitude)
+        return orifice_pressure_drop(flow, self.constants, 0)
+
+
+@kernel
+def orifice_pressure_drop(flow: float, c: np.ndarray, o: int) -> float:
+    """Pressure drop (Pa) for a signed flow (m^3/s) across the orifice whose ORIFICE_CONSTANTS start at c[o]."""
+    if c[o] != 0.0:  # sharp-edged
+        # dp = rho/2 Q |Q| / (Cd A)^2 with Cd -> delta sqrt(Re) below Re ~ 9: dp = k Q sqrt(Q^2 + Q_lam^2)
+        return c[o + 1] * flow * math.hypot(flow, c[o + 2])
+    magnitude = abs(flow)
+    if magnitude == 0.0:
+        return 0.0
+    return c[o + 3] * flow * magnitude * inverse_cd_squared(c[o + 4] * magnitude)

@@ -1,7 +1,8 @@
 """Time stepping of the free-fall system with a stiff solver, in chunks, with the down-lock event.
 
-:class:`Simulation` wraps one scipy ``OdeSolver`` (Radau by default: the chamber pressures are stiff) that
-steps on its own error control with no end time. :meth:`Simulation.advance_to` only *reads* the solution at
+:class:`Simulation` wraps one solver that steps on its own error control with no end time: by default the
+compiled Radau IIA of :mod:`freefall_sim.model.radau` (the chamber pressures are stiff), or one of scipy's
+``OdeSolver`` classes on the same compiled right-hand side (for comparisons). :meth:`Simulation.advance_to` only *reads* the solution at
 the requested time from the solver's dense output, so where a caller stops (every 10 ms tick of the ROS node,
 or once at the end offline) never changes the steps taken: results are independent of chunk size. An input
 (release, flight condition, fault, temperature) restarts the solver at the instant it is applied, which is
@@ -21,6 +22,8 @@ import numpy as np
 from scipy.integrate import BDF, LSODA, RK45, Radau
 from scipy.optimize import brentq
 
+from freefall_sim.model.radau import RadauSolver, column_groups
+
 from freefall_sim.model.flight import FlightCondition
 from freefall_sim.model.system import (
     ANGLE,
@@ -37,10 +40,13 @@ from freefall_sim.model.system import (
     FreefallSystem,
     GearFaults,
     Phase,
+    gear_hydraulic_state,
+    rig_rhs,
 )
 from freefall_sim.names import GEAR_IDS
 
-METHODS = {"BDF": BDF, "Radau": Radau, "LSODA": LSODA, "RK45": RK45}
+SCIPY_METHODS = {"scipy-Radau": Radau, "BDF": BDF, "LSODA": LSODA, "RK45": RK45}
+METHODS = ("Radau", *SCIPY_METHODS)  # "Radau": the compiled Radau IIA
 DEFAULT_RTOL = 1e-3
 DEFAULT_METHOD = "Radau"  # L-stable: steps over the lightly damped line modes once they have rung down
 
@@ -112,22 +118,6 @@ def jacobian_sparsity() -> np.ndarray:
     return pattern
 
 
-def column_groups(pattern: np.ndarray) -> list[np.ndarray]:
-    """Greedy partition of the columns read by anyone into groups that share no row (perturbed together)."""
-    groups: list[list[int]] = []
-    rows_of: list[np.ndarray] = []
-    for col in np.flatnonzero(pattern.any(axis=0)):
-        for members, rows in zip(groups, rows_of):
-            if not (rows & pattern[:, col]).any():
-                members.append(col)
-                rows |= pattern[:, col]
-                break
-        else:
-            groups.append([col])
-            rows_of.append(pattern[:, col].copy())
-    return [np.array(g) for g in groups]
-
-
 class GroupedJacobian:
     """Dense forward-difference Jacobian of the rig's ODE in ~a third of the evaluations of a plain one.
 
@@ -184,7 +174,7 @@ class Simulation:
         self.y = system.initial_state()
         self.histories = [GearHistory() for _ in GEAR_IDS]
         self.steps = 0  # accepted solver steps (statistics)
-        self._jacobian = GroupedJacobian(system.rhs, typical_magnitudes())
+        self._constants = system.pack()  # of the current solver (the inputs and phases it integrates)
         self._solver = None
         self._segment = None  # (t_old, t_new, interpolant) of the solver's last step
         self._pending: tuple[float, int] | None = None  # (time, gear index) of a lock inside that step
@@ -267,11 +257,17 @@ class Simulation:
         self._segment = None
         self._pending = None
 
-    def _new_solver(self):  # noqa: ANN202 - scipy OdeSolver
+    def _new_solver(self):  # noqa: ANN202 - RadauSolver or a scipy OdeSolver
+        constants = self._constants = self.system.pack()
+        if self.method == "Radau":
+            return RadauSolver(constants, self.t, self.y, self.rtol, self.atol, jacobian_sparsity(),
+                               typical_magnitudes())
+        def fun(t: float, y: np.ndarray) -> np.ndarray:
+            return rig_rhs(t, y, constants)
         options = {"rtol": self.rtol, "atol": self.atol}
-        if self.method in ("BDF", "Radau"):
-            options["jac"] = self._jacobian
-        return METHODS[self.method](self.system.rhs, self.t, self.y, np.inf, **options)
+        if self.method in ("BDF", "scipy-Radau"):
+            options["jac"] = GroupedJacobian(fun, typical_magnitudes())
+        return SCIPY_METHODS[self.method](fun, self.t, self.y, np.inf, **options)
 
     def _step(self) -> None:
         if self._solver is None:
@@ -334,9 +330,8 @@ class Simulation:
     def _track_peaks(self, y: np.ndarray) -> None:
         for index, gear in enumerate(self.system.gears):
             if gear.phase is Phase.IN_TRANSIT:
-                out = self.system.gear_outputs(y, index)
+                _, _, p_ext, p_ret = gear_hydraulic_state(y, self._constants, index)
                 history = self.histories[index]
-                history.peak_angular_velocity = max(history.peak_angular_velocity, abs(out.angular_velocity))
-                history.peak_pressure = max(history.peak_pressure, out.extend_chamber_pressure,
-                                            out.retract_chamber_pressure)
+                history.peak_angular_velocity = max(history.peak_angular_velocity, abs(y[index * GEAR_SIZE + OMEGA]))
+                history.peak_pressure = max(history.peak_pressure, p_ext, p_ret)
 

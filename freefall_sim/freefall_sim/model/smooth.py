@@ -4,7 +4,10 @@ from __future__ import annotations
 
 import math
 
+from freefall_sim.model.jit import kernel
 
+
+@kernel
 def smoothstep(x: float, low: float, high: float) -> float:
     """0 below ``low``, 1 above ``high``, cubic with zero end slopes in between."""
     if x <= low:
@@ -15,6 +18,7 @@ def smoothstep(x: float, low: float, high: float) -> float:
     return s * s * (3.0 - 2.0 * s)
 
 
+@kernel
 def softplus(x: float) -> float:
     """log(1 + e^x): ~x for large x, ~e^x for very negative x; no overflow."""
     return x if x > 30.0 else math.log1p(math.exp(x))

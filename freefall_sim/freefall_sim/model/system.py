@@ -23,16 +23,35 @@ from enum import IntEnum
 
 import numpy as np
 
-from freefall_sim.model.actuator import Actuator
-from freefall_sim.model.aero import NoseGearDrag
+from freefall_sim.model.actuator import (
+    ACTUATOR_EXTEND_AREA,
+    ACTUATOR_RETRACT_AREA,
+    ACTUATOR_SIZE,
+    Actuator,
+    actuator_chamber_volumes,
+    actuator_force,
+    actuator_leakages,
+    actuator_stroke_and_rate,
+)
+from freefall_sim.model.aero import DRAG_SIZE, NoseGearDrag, nose_drag_torque
 from freefall_sim.model.atmosphere import isa
 from freefall_sim.model.flight import FlightCondition
 from freefall_sim.model.fluid import Fluid, FluidState, effective_bulk_modulus, wall_bulk_modulus
-from freefall_sim.model.gear import DOWNLOCK_ANGLE, EXTENDED_ANGLE, GearBody
-from freefall_sim.model.hydraulics import Line, Storage
+from freefall_sim.model.gear import (
+    BODY_FRICTION,
+    BODY_INERTIA,
+    BODY_SIZE,
+    DOWNLOCK_ANGLE,
+    EXTENDED_ANGLE,
+    GearBody,
+    gear_lock_spring,
+    gear_weight_torque,
+)
+from freefall_sim.model.hydraulics import LINE_SIZE, Line, Storage, line_flow_rate_of_change, storage_pressure
+from freefall_sim.model.jit import kernel
 from freefall_sim.model.orifice import Orifice
 from freefall_sim.model.params import ParameterError, ParameterSet
-from freefall_sim.model.tube import Tube
+from freefall_sim.model.tube import TUBE_SIZE, Tube, tube_friction_and_inertance
 from freefall_sim.names import GEAR_IDS, NOSE_GEAR
 
 GEAR_STATES = ("angle", "angular_velocity", "extend_chamber", "retract_chamber", "extend_line_flow",
@@ -45,7 +64,23 @@ GEAR_SIZE = len(GEAR_STATES)
 MANIFOLD = GEAR_SIZE * len(GEAR_IDS)
 Q_RETURN = MANIFOLD + 1
 STATE_SIZE = Q_RETURN + 1
+N_GEARS = len(GEAR_IDS)
 SIDES = {NOSE_GEAR: 0, "left_main_gear": 1, "right_main_gear": -1}
+
+# The constants array the compiled right-hand side reads (FreefallSystem.pack builds it): the rig's inputs,
+# then one block per gear made of the element blocks laid out by each element module.
+(C_GRAVITY, C_LOAD_FACTOR, C_ROLL, C_PITCH, C_ANGLE_OF_ATTACK, C_DYNAMIC_PRESSURE, C_AMBIENT_PRESSURE,
+ C_RESERVOIR_PRESSURE, C_MANIFOLD_BULK_MODULUS, C_CAVITATION_PRESSURE, C_MANIFOLD_VOLUME, C_HYDRAULICS,
+ C_AERO, C_RETURN_TUBE) = range(14)
+C_GEARS = C_RETURN_TUBE + TUBE_SIZE  # first gear block
+(G_PHASE, G_LOCKED_STROKE, G_FRICTION_MULTIPLIER, G_LEAKAGE_MULTIPLIER, G_HAS_DRAG, G_CHAMBER_BULK_MODULUS,
+ G_BODY) = range(7)
+G_ACTUATOR = G_BODY + BODY_SIZE
+G_EXTEND_LINE = G_ACTUATOR + ACTUATOR_SIZE
+G_RETRACT_LINE = G_EXTEND_LINE + LINE_SIZE
+G_DRAG = G_RETRACT_LINE + LINE_SIZE
+GEAR_BLOCK = G_DRAG + DRAG_SIZE
+CONSTANTS_SIZE = C_GEARS + GEAR_BLOCK * len(GEAR_IDS)
 
 
 class Phase(IntEnum):
@@ -54,6 +89,9 @@ class Phase(IntEnum):
     UPLOCKED = 0
     IN_TRANSIT = 1
     DOWNLOCKED = 2
+
+
+_IN_TRANSIT, _DOWNLOCKED = float(Phase.IN_TRANSIT), float(Phase.DOWNLOCKED)  # as G_PHASE stores them
 
 
 @dataclass
@@ -232,73 +270,39 @@ class FreefallSystem:
         y[MANIFOLD] = self.manifold_storage.stored_at(pressure, self.manifold_volume)
         return y
 
-    def stroke(self, gear: GearModel, alpha: float) -> tuple[float, float]:
-        """Actuator stroke (m) and ds/dalpha (m/rad) as the gear's phase has them."""
-        if gear.phase is Phase.DOWNLOCKED:
-            return gear.locked_stroke, 0.0
-        return gear.actuator.stroke_and_rate(alpha)
+    def pack(self) -> np.ndarray:
+        """The constants array of the compiled right-hand side for the inputs and phases in force now."""
+        c = np.zeros(CONSTANTS_SIZE)
+        flight = self.flight
+        c[:C_RETURN_TUBE] = (self.gravity, flight.normal_load_factor, flight.roll, flight.pitch,
+                             flight.angle_of_attack, self.dynamic_pressure, self.ambient_pressure,
+                             self.reservoir_pressure, self.manifold_storage.bulk_modulus,
+                             self.fluid.cavitation_pressure, self.manifold_volume, self.hydraulics, self.aero)
+        c[C_RETURN_TUBE:C_GEARS] = self.return_line.constants
+        for i, gear in enumerate(self.gears):
+            g = C_GEARS + i * GEAR_BLOCK
+            c[g:g + G_BODY] = (gear.phase, gear.locked_stroke, gear.faults.friction_multiplier,
+                               gear.faults.leakage_multiplier, gear.drag is not None,
+                               gear.chamber_storage.bulk_modulus)
+            c[g + G_BODY:g + G_ACTUATOR] = gear.body.constants
+            c[g + G_ACTUATOR:g + G_EXTEND_LINE] = gear.actuator.constants
+            c[g + G_EXTEND_LINE:g + G_RETRACT_LINE] = gear.extend_line.constants
+            c[g + G_RETRACT_LINE:g + G_DRAG] = gear.retract_line.constants
+            if gear.drag is not None:
+                c[g + G_DRAG:g + GEAR_BLOCK] = gear.drag.constants
+        return c
 
     # ----- dynamics -------------------------------------------------------------------------------
     def rhs(self, t: float, y: np.ndarray) -> np.ndarray:
-        """dy/dt of the whole rig."""
-        y = y.tolist()  # indexing a list is several times cheaper than indexing an ndarray
-        dy = [0.0] * STATE_SIZE
-        flight = self.flight
-        p_manifold = self.manifold_storage.pressure(y[MANIFOLD], self.manifold_volume)
-        manifold_inflow = 0.0
-        for i, gear in enumerate(self.gears):
-            b = i * GEAR_SIZE
-            alpha, omega = y[b + ANGLE], y[b + OMEGA]
-            act = gear.actuator
-            moving = gear.phase is Phase.IN_TRANSIT
-            stroke, ds_dalpha = self.stroke(gear, alpha)
-            v_ext, v_ret = act.chamber_volumes(stroke)
-            p_ext = gear.chamber_storage.pressure(y[b + EXT], v_ext)
-            p_ret = gear.chamber_storage.pressure(y[b + RET], v_ret)
-            if self.hydraulics:
-                stroke_rate = ds_dalpha * omega if moving else 0.0
-                q_ext, q_ret = y[b + Q_EXT], y[b + Q_RET]  # positive out of the actuator
-                internal, out_ext, out_ret = act.leakages(p_ext, p_ret, self.ambient_pressure,
-                                                         gear.faults.leakage_multiplier)
-                dy[b + EXT] = -q_ext - act.extend_area * stroke_rate - internal - out_ext
-                dy[b + RET] = -q_ret + act.retract_area * stroke_rate + internal - out_ret
-                dy[b + Q_EXT] = gear.extend_line.flow_rate_of_change(q_ext, p_ext, p_manifold)
-                dy[b + Q_RET] = gear.retract_line.flow_rate_of_change(q_ret, p_ret, p_manifold)
-                manifold_inflow += q_ext + q_ret
-            if moving:
-                body = gear.body
-                weight = body.weight_torque(alpha, self.gravity, flight.normal_load_factor, flight.roll, flight.pitch)
-                drag = (gear.drag.torque(alpha, self.dynamic_pressure, flight.angle_of_attack)
-                        if self.aero and gear.drag is not None else 0.0)
-                hydraulic = act.force(p_ext, p_ret) * ds_dalpha if self.hydraulics else 0.0
-                spring = body.lock_spring(alpha)
-                friction = body.viscous_friction * gear.faults.friction_multiplier * omega
-                net = weight + drag + hydraulic + spring - friction
-                if alpha <= 0.0 and omega <= 0.0 and net < 0.0:
-                    net = 0.0  # released but pushed up (e.g. near 0 g): it rests on its stowed stop
-                dy[b + ANGLE] = omega
-                dy[b + OMEGA] = net / body.moment_of_inertia
-                dy[b + W_WEIGHT] = weight * omega
-                dy[b + W_DRAG] = drag * omega
-                dy[b + W_ACT] = hydraulic * omega
-                dy[b + W_SPRING] = spring * omega
-                dy[b + W_FRIC] = friction * omega
-        if self.hydraulics:
-            q_return = y[Q_RETURN]
-            friction, inertance = self.return_line.friction_and_inertance(q_return)
-            dy[MANIFOLD] = manifold_inflow - q_return
-            dy[Q_RETURN] = (p_manifold - self.reservoir_pressure - friction) / inertance
-        return np.array(dy)
+        """dy/dt of the whole rig (packs the constants on every call: integrators use :func:`rig_rhs`)."""
+        return rig_rhs(t, np.asarray(y, dtype=float), self.pack())
 
     # ----- outputs --------------------------------------------------------------------------------
     def gear_outputs(self, y: np.ndarray, index: int) -> GearOutputs:
         """The gear's observable state in ``y`` (true values, and sensors as their faults make them)."""
         gear = self.gears[index]
         b = index * GEAR_SIZE
-        stroke, ds_dalpha = self.stroke(gear, y[b + ANGLE])
-        v_ext, v_ret = gear.actuator.chamber_volumes(stroke)
-        p_ext = gear.chamber_storage.pressure(y[b + EXT], v_ext)
-        p_ret = gear.chamber_storage.pressure(y[b + RET], v_ret)
+        stroke, ds_dalpha, p_ext, p_ret = gear_hydraulic_state(np.asarray(y, dtype=float), self.pack(), index)
         omega = y[b + OMEGA]
         phase = gear.phase
         force = gear.actuator.force(p_ext, p_ret) if self.hydraulics else 0.0
@@ -328,3 +332,71 @@ class FreefallSystem:
     def lock_margin(self, y: np.ndarray, index: int) -> float:
         """Angle (rad) left before the down-lock engages (event function; crosses zero at the lock)."""
         return DOWNLOCK_ANGLE - y[index * GEAR_SIZE + ANGLE]
+
+
+@kernel
+def gear_hydraulic_state(y: np.ndarray, c: np.ndarray, index: int) -> tuple[float, float, float, float]:
+    """Stroke (m), ds/dalpha (m/rad), extend and retract chamber pressures (Pa abs) of gear ``index``.
+
+    The stroke follows the gear's angle while it moves; a down-locked gear holds the stroke it locked at
+    (the lock, not the actuator, travels the last degree)."""
+    g = C_GEARS + index * GEAR_BLOCK
+    if c[g + G_PHASE] == _DOWNLOCKED:
+        stroke, ds_dalpha = c[g + G_LOCKED_STROKE], 0.0
+    else:
+        stroke, ds_dalpha = actuator_stroke_and_rate(y[index * GEAR_SIZE + ANGLE], c, g + G_ACTUATOR)
+    v_ext, v_ret = actuator_chamber_volumes(stroke, c, g + G_ACTUATOR)
+    bulk, floor = c[g + G_CHAMBER_BULK_MODULUS], c[C_CAVITATION_PRESSURE]
+    return (stroke, ds_dalpha, storage_pressure(y[index * GEAR_SIZE + EXT], v_ext, bulk, floor),
+            storage_pressure(y[index * GEAR_SIZE + RET], v_ret, bulk, floor))
+
+
+@kernel
+def rig_rhs(t: float, y: np.ndarray, c: np.ndarray) -> np.ndarray:
+    """dy/dt of the whole rig at state ``y`` for the constants ``c`` (FreefallSystem.pack)."""
+    dy = np.zeros(STATE_SIZE)
+    hydraulics = c[C_HYDRAULICS] != 0.0
+    p_manifold = storage_pressure(y[MANIFOLD], c[C_MANIFOLD_VOLUME], c[C_MANIFOLD_BULK_MODULUS],
+                                  c[C_CAVITATION_PRESSURE])
+    manifold_inflow = 0.0
+    for i in range(N_GEARS):
+        b = i * GEAR_SIZE
+        g = C_GEARS + i * GEAR_BLOCK
+        alpha, omega = y[b + ANGLE], y[b + OMEGA]
+        moving = c[g + G_PHASE] == _IN_TRANSIT
+        _, ds_dalpha, p_ext, p_ret = gear_hydraulic_state(y, c, i)
+        if hydraulics:
+            stroke_rate = ds_dalpha * omega if moving else 0.0
+            q_ext, q_ret = y[b + Q_EXT], y[b + Q_RET]  # positive out of the actuator
+            internal, out_ext, out_ret = actuator_leakages(p_ext, p_ret, c[C_AMBIENT_PRESSURE],
+                                                           c[g + G_LEAKAGE_MULTIPLIER], c, g + G_ACTUATOR)
+            dy[b + EXT] = -q_ext - c[g + G_ACTUATOR + ACTUATOR_EXTEND_AREA] * stroke_rate - internal - out_ext
+            dy[b + RET] = -q_ret + c[g + G_ACTUATOR + ACTUATOR_RETRACT_AREA] * stroke_rate + internal - out_ret
+            dy[b + Q_EXT] = line_flow_rate_of_change(q_ext, p_ext, p_manifold, c, g + G_EXTEND_LINE)
+            dy[b + Q_RET] = line_flow_rate_of_change(q_ret, p_ret, p_manifold, c, g + G_RETRACT_LINE)
+            manifold_inflow += q_ext + q_ret
+        if moving:
+            weight = gear_weight_torque(alpha, c[C_GRAVITY], c[C_LOAD_FACTOR], c[C_ROLL], c[C_PITCH], c,
+                                        g + G_BODY)
+            drag = 0.0
+            if c[C_AERO] != 0.0 and c[g + G_HAS_DRAG] != 0.0:
+                drag = nose_drag_torque(alpha, c[C_DYNAMIC_PRESSURE], c[C_ANGLE_OF_ATTACK], c, g + G_DRAG)
+            hydraulic = actuator_force(p_ext, p_ret, c, g + G_ACTUATOR) * ds_dalpha if hydraulics else 0.0
+            spring = gear_lock_spring(alpha, c, g + G_BODY)
+            friction = c[g + G_BODY + BODY_FRICTION] * c[g + G_FRICTION_MULTIPLIER] * omega
+            net = weight + drag + hydraulic + spring - friction
+            if alpha <= 0.0 and omega <= 0.0 and net < 0.0:
+                net = 0.0  # released but pushed up (e.g. near 0 g): it rests on its stowed stop
+            dy[b + ANGLE] = omega
+            dy[b + OMEGA] = net / c[g + G_BODY + BODY_INERTIA]
+            dy[b + W_WEIGHT] = weight * omega
+            dy[b + W_DRAG] = drag * omega
+            dy[b + W_ACT] = hydraulic * omega
+            dy[b + W_SPRING] = spring * omega
+            dy[b + W_FRIC] = friction * omega
+    if hydraulics:
+        q_return = y[Q_RETURN]
+        friction, inertance = tube_friction_and_inertance(q_return, c, C_RETURN_TUBE)
+        dy[MANIFOLD] = manifold_inflow - q_return
+        dy[Q_RETURN] = (p_manifold - c[C_RESERVOIR_PRESSURE] - friction) / inertance
+    return dy

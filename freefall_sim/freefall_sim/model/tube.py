@@ -11,11 +11,33 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
+import numpy as np
+
 from freefall_sim.model.fluid import FluidState, effective_bulk_modulus, wall_bulk_modulus
+from freefall_sim.model.jit import kernel
 from freefall_sim.model.smooth import smoothstep
 
 RE_LAMINAR = 2000.0  # below: laminar (Merritt)
 RE_TURBULENT = 4000.0  # above: turbulent
+# A bound tube's constants, in the order tube_friction_and_inertance reads them from its block.
+TUBE_CONSTANTS = ("re_per_flow", "laminar_resistance", "turbulent_coefficient", "inertance_laminar",
+                  "inertance_turbulent")
+TUBE_SIZE = len(TUBE_CONSTANTS)
+
+
+@kernel
+def tube_friction_and_inertance(flow: float, c: np.ndarray, o: int) -> tuple[float, float]:
+    """``(friction pressure drop Pa, inertance Pa s^2/m^3)`` for a signed flow (m^3/s) of the tube whose
+    TUBE_CONSTANTS start at ``c[o]``."""
+    reynolds = c[o] * abs(flow)
+    laminar_drop = c[o + 1] * flow
+    if reynolds <= RE_LAMINAR:
+        return laminar_drop, c[o + 3]
+    turbulent_drop = c[o + 2] * flow * abs(flow) / reynolds ** 0.25
+    if reynolds >= RE_TURBULENT:
+        return turbulent_drop, c[o + 4]
+    w = smoothstep(reynolds, RE_LAMINAR, RE_TURBULENT)
+    return (1.0 - w) * laminar_drop + w * turbulent_drop, (1.0 - w) * c[o + 3] + w * c[o + 4]
 
 
 @dataclass
@@ -42,19 +64,11 @@ class Tube:
         self.turbulent_coefficient = 0.3164 * self.length / d * self.rho / (2.0 * self.area ** 2)
         self.inertance_laminar = 4.0 * self.rho * self.length / (3.0 * self.area)  # Eq. (6)
         self.inertance_turbulent = self.rho * self.length / self.area  # Eq. (7)
+        self.constants = np.array([getattr(self, name) for name in TUBE_CONSTANTS])
 
     def friction_and_inertance(self, flow: float) -> tuple[float, float]:
         """``(friction pressure drop Pa, inertance Pa s^2/m^3)`` for a signed flow (m^3/s)."""
-        reynolds = self.re_per_flow * abs(flow)
-        laminar_drop = self.laminar_resistance * flow
-        if reynolds <= RE_LAMINAR:
-            return laminar_drop, self.inertance_laminar
-        turbulent_drop = self.turbulent_coefficient * flow * abs(flow) / reynolds ** 0.25
-        if reynolds >= RE_TURBULENT:
-            return turbulent_drop, self.inertance_turbulent
-        w = smoothstep(reynolds, RE_LAMINAR, RE_TURBULENT)
-        return ((1.0 - w) * laminar_drop + w * turbulent_drop,
-                (1.0 - w) * self.inertance_laminar + w * self.inertance_turbulent)
+        return tube_friction_and_inertance(flow, self.constants, 0)
 
     def reynolds(self, flow: float) -> float:
         """Reynolds number, Eq. (5), at this flow."""

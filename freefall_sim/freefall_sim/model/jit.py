@@ -1,0 +1,42 @@
+"""Compilation of the model's element laws and integrator with numba (no ROS, no scipy).
+
+Every element keeps its law in one function decorated with :func:`kernel`; the element's Python method and the
+compiled right-hand side of the whole rig call that same function, so each equation is written once.
+
+Compiled code is cached on disk under ``NUMBA_CACHE_DIR`` (setup/env.sh puts it in the project's ``.cache``;
+otherwise ``~/.cache/freefall-rig/numba``), in a directory named after a hash of every model source file:
+numba checks only a function's own file before reusing its cache, and a kernel inlines kernels of other files,
+so a change to any model file must start a new cache. ``NUMBA_DISABLE_JIT=1`` runs the very same functions as
+plain Python (slow, for debugging).
+"""
+
+from __future__ import annotations
+
+import hashlib
+import os
+from collections.abc import Callable
+from pathlib import Path
+from typing import TypeVar
+
+import numba
+
+F = TypeVar("F", bound=Callable)
+
+
+def _cache_directory() -> Path:
+    """Where compiled kernels of the current model sources are cached."""
+    digest = hashlib.sha256()
+    for source in sorted(Path(__file__).parent.glob("*.py")):
+        digest.update(source.name.encode() + b"\0" + source.read_bytes())
+    base = os.environ.get("NUMBA_CACHE_DIR") or Path.home() / ".cache" / "freefall-rig" / "numba"
+    return Path(base) / digest.hexdigest()[:16]
+
+
+numba.config.CACHE_DIR = str(_cache_directory())
+
+
+def kernel(function: F) -> F:
+    """Compile ``function`` in nopython mode: IEEE arithmetic (no fastmath) as in plain Python, except that a
+    division by zero gives inf or nan, as numpy's does, where Python raises (the integrator rejects a step whose
+    right-hand side is not finite)."""
+    return numba.njit(cache=True, nogil=True, error_model="numpy")(function)

@@ -1,0 +1,419 @@
+"""Radau IIA (order 5, three stages) for the rig's ODE, compiled: the stiff integrator of :class:`Simulation`.
+
+The method is the one of Hairer & Wanner, *Solving ODEs II* (Section IV.8, code RADAU5), as scipy's ``Radau``
+also implements it: the collocation system is solved by simplified Newton iterations, decoupled by the
+eigen-decomposition of the Butcher matrix into one real and one complex linear system of the ODE's size;
+the error is estimated with the embedded third-order formula (filtered through the real system, once more on
+a first or rejected step) and the step size chosen by the predictive (Gustafsson) controller. The Jacobian is
+a forward difference evaluated in column groups that share no row (:func:`column_groups`), and is only
+recomputed when Newton converges slowly or fails. Dense output is the collocation polynomial.
+
+Everything per step runs in compiled code (:func:`radau_step`); :class:`RadauSolver` holds the work arrays and
+offers the part of scipy's ``OdeSolver`` interface that :class:`Simulation` uses (``t``, ``y``, ``status``,
+``step()``, ``dense_output()``). The method's coefficients are derived below from the collocation nodes, not
+typed in; tests compare whole runs with scipy's ``Radau`` on the same right-hand side.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable
+
+import numpy as np
+
+from freefall_sim.model.jit import kernel
+from freefall_sim.model.system import rig_rhs
+
+
+def _coefficients() -> tuple[np.ndarray, ...]:
+    """Nodes, Butcher matrix transforms, eigenvalues, error weights and dense-output matrix of Radau IIA 5."""
+    s6 = math.sqrt(6.0)
+    nodes = np.array([(4.0 - s6) / 10.0, (4.0 + s6) / 10.0, 1.0])
+    # Collocation: A[i, j] = integral over [0, c_i] of the j-th Lagrange polynomial on the nodes.
+    vandermonde = np.array([[c ** k for c in nodes] for k in range(3)])  # row k: c_j^k
+    powers = np.array([[c ** (k + 1) / (k + 1) for k in range(3)] for c in nodes])  # integral of c^k to c_i
+    butcher = powers @ np.linalg.inv(vandermonde.T)  # sum_j A_ij c_j^k = c_i^(k+1)/(k+1), k = 0..2
+    inverse = np.linalg.inv(butcher)
+    values, vectors = np.linalg.eig(inverse)
+    real = int(np.argmin(np.abs(values.imag)))
+    pair = int(np.argmax(values.imag))
+    transform = np.column_stack([vectors[:, real].real, vectors[:, pair].real, vectors[:, pair].imag])
+    inverse_transform = np.linalg.inv(transform)
+    blocks = inverse_transform @ inverse @ transform  # diag(gamma, [[alpha, beta], [-beta, alpha]])
+    gamma, alpha, beta = blocks[0, 0], blocks[1, 1], blocks[1, 2]
+    expected = np.array([[gamma, 0, 0], [0, alpha, beta], [0, -beta, alpha]])
+    assert np.allclose(blocks, expected, atol=1e-10), "Radau IIA transform is not block-diagonal"
+    # Embedded order-3 formula y0 + h (f0 / gamma + sum b_hat_i f_i): its difference to the collocation
+    # solution is h f0 / gamma + e . Z with e = A^-T (b_hat - b); weights in the form gamma * e.
+    weights_hat = np.linalg.solve(np.vander(nodes, 3, increasing=True).T,
+                                  np.array([1.0 - 1.0 / gamma, 0.5, 1.0 / 3.0]))
+    error_weights = gamma * np.linalg.solve(butcher.T, weights_hat - butcher[2])
+    # Dense output: Z_i = sum_k Q_k c_i^(k+1), so Q = V^-1 Z with V_ik = c_i^(k+1).
+    dense = np.linalg.inv(np.array([[c ** (k + 1) for k in range(3)] for c in nodes]))
+    return nodes, transform, inverse_transform, gamma, complex(alpha, -beta), error_weights, dense
+
+
+NODES, T, TI, GAMMA, MU_COMPLEX, ERROR_WEIGHTS, DENSE = _coefficients()
+NEWTON_MAXITER = 6
+MIN_FACTOR, MAX_FACTOR = 0.2, 10.0
+# Scalar work slots of a solver (one float array, so the compiled step keeps its state between calls).
+(S_T, S_H, S_H_PREVIOUS, S_ERROR_PREVIOUS, S_T_OLD, S_H_LU, S_JAC_CURRENT, S_HAS_POLY, S_REJECTED,
+ S_RHS_EVALS, S_JACOBIANS, S_LU_DECOMPOSITIONS, S_NEWTON_TOLERANCE) = range(13)
+STATUS_OK, STATUS_STEP_TOO_SMALL = 0, 1
+
+
+@kernel
+def lu_factor(a: np.ndarray, pivots: np.ndarray) -> None:
+    """LU decomposition with partial pivoting of the square matrix ``a`` (real or complex), in place."""
+    n = a.shape[0]
+    for k in range(n):
+        p = k
+        for i in range(k + 1, n):
+            if abs(a[i, k]) > abs(a[p, k]):
+                p = i
+        pivots[k] = p
+        if p != k:
+            for j in range(n):
+                a[k, j], a[p, j] = a[p, j], a[k, j]
+        if a[k, k] == 0:
+            continue
+        for i in range(k + 1, n):
+            a[i, k] /= a[k, k]
+            factor = a[i, k]
+            if factor != 0:
+                for j in range(k + 1, n):
+                    a[i, j] -= factor * a[k, j]
+
+
+@kernel
+def lu_solve(lu: np.ndarray, pivots: np.ndarray, b: np.ndarray) -> None:
+    """Solve ``lu x = b`` in place in ``b`` with the output of :func:`lu_factor`."""
+    n = lu.shape[0]
+    for k in range(n):
+        p = pivots[k]
+        if p != k:
+            b[k], b[p] = b[p], b[k]
+    for i in range(n):
+        for j in range(i):
+            b[i] -= lu[i, j] * b[j]
+    for i in range(n - 1, -1, -1):
+        for j in range(i + 1, n):
+            b[i] -= lu[i, j] * b[j]
+        b[i] /= lu[i, i]
+
+
+@kernel
+def _rms(values: np.ndarray, scale: np.ndarray) -> float:
+    total = 0.0
+    for i in range(values.shape[0]):
+        v = abs(values[i]) / scale[i]
+        total += v * v
+    return math.sqrt(total / values.shape[0])
+
+
+@kernel
+def finite_difference_jacobian(t: float, y: np.ndarray, f: np.ndarray, c: np.ndarray, jac: np.ndarray,
+                               group_of: np.ndarray, groups: int, pattern: np.ndarray,
+                               typical: np.ndarray) -> None:
+    """Forward-difference Jacobian of rig_rhs into ``jac``, perturbing the columns of one group together.
+
+    ``group_of[j]`` is column j's group (-1: never read, its column stays zero); ``pattern[i, j]`` says
+    whether derivative i reads state j. Steps are sqrt(eps) relative to the state, or to ``typical``."""
+    n = y.shape[0]
+    jac[:, :] = 0.0
+    shifted = y.copy()
+    steps = np.empty(n)
+    for j in range(n):
+        steps[j] = 1.5e-8 * max(abs(y[j]), typical[j])
+    for group in range(groups):
+        for j in range(n):
+            shifted[j] = y[j] + steps[j] if group_of[j] == group else y[j]
+        for j in range(n):
+            if group_of[j] == group:
+                steps[j] = shifted[j] - y[j]  # the step actually taken in floating point
+        diff = rig_rhs(t, shifted, c)
+        for j in range(n):
+            if group_of[j] == group:
+                for i in range(n):
+                    if pattern[i, j]:
+                        jac[i, j] = (diff[i] - f[i]) / steps[j]
+
+
+@kernel
+def _decompose(h: float, jac: np.ndarray, lu_real: np.ndarray, pivots_real: np.ndarray, lu_complex: np.ndarray,
+               pivots_complex: np.ndarray) -> None:
+    n = jac.shape[0]
+    for i in range(n):
+        for j in range(n):
+            lu_real[i, j] = -jac[i, j]
+            lu_complex[i, j] = -jac[i, j]
+        lu_real[i, i] += GAMMA / h
+        lu_complex[i, i] += MU_COMPLEX / h
+    lu_factor(lu_real, pivots_real)
+    lu_factor(lu_complex, pivots_complex)
+
+
+@kernel
+def _newton(t: float, y: np.ndarray, h: float, z: np.ndarray, scale: np.ndarray, c: np.ndarray,
+            lu_real: np.ndarray, pivots_real: np.ndarray, lu_complex: np.ndarray, pivots_complex: np.ndarray,
+            tolerance: float, work: np.ndarray) -> tuple[bool, int, float]:
+    """Solve the collocation system for the stage increments ``z`` (3 x n, in place from its initial guess).
+
+    Returns (converged, iterations, last convergence rate)."""
+    n = y.shape[0]
+    w = np.zeros((3, n))
+    for k in range(3):
+        for i in range(n):
+            w[k, i] = TI[k, 0] * z[0, i] + TI[k, 1] * z[1, i] + TI[k, 2] * z[2, i]
+    stage_f = np.empty((3, n))
+    real_rhs = np.empty(n)
+    complex_rhs = np.empty(n, dtype=np.complex128)
+    dw = np.empty((3, n))
+    norm_old = -1.0
+    rate = -1.0
+    for iteration in range(NEWTON_MAXITER):
+        for k in range(3):
+            stage_f[k] = rig_rhs(t + NODES[k] * h, y + z[k], c)
+        work[S_RHS_EVALS] += 3
+        for k in range(3):
+            for i in range(n):
+                if not math.isfinite(stage_f[k, i]):
+                    return False, iteration + 1, rate
+        for i in range(n):
+            g0 = TI[0, 0] * stage_f[0, i] + TI[0, 1] * stage_f[1, i] + TI[0, 2] * stage_f[2, i]
+            g1 = TI[1, 0] * stage_f[0, i] + TI[1, 1] * stage_f[1, i] + TI[1, 2] * stage_f[2, i]
+            g2 = TI[2, 0] * stage_f[0, i] + TI[2, 1] * stage_f[1, i] + TI[2, 2] * stage_f[2, i]
+            real_rhs[i] = g0 - GAMMA / h * w[0, i]
+            complex_rhs[i] = complex(g1, g2) - MU_COMPLEX / h * complex(w[1, i], w[2, i])
+        lu_solve(lu_real, pivots_real, real_rhs)
+        lu_solve(lu_complex, pivots_complex, complex_rhs)
+        for i in range(n):
+            dw[0, i] = real_rhs[i]
+            dw[1, i] = complex_rhs[i].real
+            dw[2, i] = complex_rhs[i].imag
+        total = 0.0
+        for k in range(3):
+            for i in range(n):
+                v = dw[k, i] / scale[i]
+                total += v * v
+        norm = math.sqrt(total / (3 * n))
+        if not math.isfinite(norm):
+            return False, iteration + 1, rate
+        if norm_old >= 0.0:
+            rate = norm / norm_old
+        if rate >= 1.0 or (rate > 0.0 and rate ** (NEWTON_MAXITER - iteration) / (1.0 - rate) * norm > tolerance):
+            return False, iteration + 1, rate
+        w += dw
+        for k in range(3):
+            for i in range(n):
+                z[k, i] = T[k, 0] * w[0, i] + T[k, 1] * w[1, i] + T[k, 2] * w[2, i]
+        if norm == 0.0 or (rate > 0.0 and rate / (1.0 - rate) * norm < tolerance):
+            return True, iteration + 1, rate
+        norm_old = norm
+    return False, NEWTON_MAXITER, rate
+
+
+@kernel
+def radau_step(work: np.ndarray, y: np.ndarray, f: np.ndarray, y_old: np.ndarray, poly: np.ndarray,
+               c: np.ndarray, rtol: float, atol: np.ndarray, jac: np.ndarray, lu_real: np.ndarray,
+               pivots_real: np.ndarray, lu_complex: np.ndarray, pivots_complex: np.ndarray, group_of: np.ndarray,
+               groups: int, pattern: np.ndarray, typical: np.ndarray) -> int:
+    """Take one accepted step from (work[S_T], y), rejecting and retrying as the error control needs.
+
+    On success ``y_old``/``work[S_T_OLD]`` hold the step's start, ``y``/``f``/``work[S_T]`` its end and ``poly``
+    (n x 3) its collocation polynomial; returns a STATUS_* code."""
+    n = y.shape[0]
+    t = work[S_T]
+    h = work[S_H]
+    z = np.zeros((3, n))
+    scale = np.empty(n)
+    while True:
+        if h < 10.0 * 2.220446049250313e-16 * max(abs(t), 1.0):
+            return STATUS_STEP_TOO_SMALL
+        for i in range(n):
+            scale[i] = atol[i] + abs(y[i]) * rtol
+        if work[S_H_LU] != h:
+            _decompose(h, jac, lu_real, pivots_real, lu_complex, pivots_complex)
+            work[S_H_LU] = h
+            work[S_LU_DECOMPOSITIONS] += 1
+        # Initial guess: the previous step's collocation polynomial extrapolated over the new step.
+        if work[S_HAS_POLY] != 0.0:
+            ratio = h / work[S_H_PREVIOUS]
+            for k in range(3):
+                x = 1.0 + NODES[k] * ratio
+                for i in range(n):
+                    z[k, i] = (poly[i, 0] * (x - 1.0) + poly[i, 1] * (x * x - 1.0)
+                               + poly[i, 2] * (x * x * x - 1.0))
+        else:
+            z[:, :] = 0.0
+        converged, iterations, rate = _newton(t, y, h, z, scale, c, lu_real, pivots_real, lu_complex,
+                                              pivots_complex, work[S_NEWTON_TOLERANCE], work)
+        if not converged:
+            if work[S_JAC_CURRENT] == 0.0:
+                finite_difference_jacobian(t, y, f, c, jac, group_of, groups, pattern, typical)
+                work[S_JACOBIANS] += 1
+                work[S_RHS_EVALS] += groups
+                work[S_JAC_CURRENT] = 1.0
+                work[S_H_LU] = 0.0
+            else:
+                h *= 0.5
+                work[S_REJECTED] = 1.0
+            continue
+        y_new = y + z[2]
+        for i in range(n):
+            scale[i] = atol[i] + max(abs(y[i]), abs(y_new[i])) * rtol
+        error = np.empty(n)
+        for i in range(n):
+            error[i] = f[i] + (ERROR_WEIGHTS[0] * z[0, i] + ERROR_WEIGHTS[1] * z[1, i]
+                               + ERROR_WEIGHTS[2] * z[2, i]) / h
+        correction = error.copy()
+        lu_solve(lu_real, pivots_real, error)
+        if work[S_REJECTED] != 0.0 or work[S_HAS_POLY] == 0.0:  # first or rejected step: filter once more
+            filtered = rig_rhs(t, y + error, c)
+            work[S_RHS_EVALS] += 1
+            for i in range(n):
+                error[i] = filtered[i] + correction[i] - f[i]
+            lu_solve(lu_real, pivots_real, error)
+        error_norm = _rms(error, scale)
+        safety = 0.9 * (2 * NEWTON_MAXITER + 1) / (2 * NEWTON_MAXITER + iterations)
+        if error_norm > 1.0:
+            h *= max(MIN_FACTOR, safety * error_norm ** -0.25)
+            work[S_REJECTED] = 1.0
+            continue
+        # Accepted.
+        if error_norm == 0.0:
+            factor = MAX_FACTOR
+        else:
+            factor = safety * error_norm ** -0.25
+            if work[S_ERROR_PREVIOUS] > 0.0 and work[S_HAS_POLY] != 0.0:
+                predictive = (h / work[S_H_PREVIOUS]) * (work[S_ERROR_PREVIOUS] / error_norm) ** 0.25
+                factor *= min(1.0, predictive)
+            factor = min(MAX_FACTOR, factor)
+        if work[S_REJECTED] != 0.0:
+            factor = min(1.0, factor)
+        y_old[:] = y
+        work[S_T_OLD] = t
+        for i in range(n):
+            for k in range(3):
+                poly[i, k] = DENSE[k, 0] * z[0, i] + DENSE[k, 1] * z[1, i] + DENSE[k, 2] * z[2, i]
+        y[:] = y_new
+        work[S_T] = t + h
+        f[:] = rig_rhs(t + h, y, c)
+        work[S_RHS_EVALS] += 1
+        work[S_H_PREVIOUS] = h
+        work[S_ERROR_PREVIOUS] = error_norm
+        work[S_HAS_POLY] = 1.0
+        work[S_REJECTED] = 0.0
+        # Keep the step (and the decompositions) when the controller would change it by little.
+        work[S_H] = h if 1.0 <= factor < 1.2 else h * factor
+        if iterations > 2 and rate > 1e-3:  # Newton slowed down: the Jacobian is stale
+            finite_difference_jacobian(work[S_T], y, f, c, jac, group_of, groups, pattern, typical)
+            work[S_JACOBIANS] += 1
+            work[S_RHS_EVALS] += groups
+            work[S_H_LU] = 0.0
+            work[S_JAC_CURRENT] = 1.0
+        else:
+            work[S_JAC_CURRENT] = 0.0
+        return STATUS_OK
+
+
+@kernel
+def dense_value(t: float, t_old: float, h: float, y_old: np.ndarray, poly: np.ndarray) -> np.ndarray:
+    """The collocation polynomial of the last step at ``t``."""
+    x = (t - t_old) / h
+    return y_old + poly[:, 0] * x + poly[:, 1] * x * x + poly[:, 2] * x * x * x
+
+
+@kernel
+def initial_step(t: float, y: np.ndarray, f: np.ndarray, c: np.ndarray, rtol: float, atol: np.ndarray) -> float:
+    """Starting step size (s) from the sizes of y, f and a second derivative (Hairer, Norsett & Wanner I,
+    Section II.4), for a method whose error estimate is of order 3."""
+    scale = atol + np.abs(y) * rtol
+    d0, d1 = _rms(y, scale), _rms(f, scale)
+    h0 = 1e-6 if d0 < 1e-5 or d1 < 1e-5 else 0.01 * d0 / d1
+    f1 = rig_rhs(t + h0, y + h0 * f, c)
+    d2 = _rms(f1 - f, scale) / h0
+    if d1 <= 1e-15 and d2 <= 1e-15:
+        h1 = max(1e-6, h0 * 1e-3)
+    else:
+        h1 = (0.01 / max(d1, d2)) ** 0.25
+    return min(100.0 * h0, h1)
+
+
+def column_groups(pattern: np.ndarray) -> list[np.ndarray]:
+    """Greedy partition of the columns read by anyone into groups that share no row (perturbed together)."""
+    groups: list[list[int]] = []
+    rows_of: list[np.ndarray] = []
+    for col in np.flatnonzero(pattern.any(axis=0)):
+        for members, rows in zip(groups, rows_of):
+            if not (rows & pattern[:, col]).any():
+                members.append(col)
+                rows |= pattern[:, col]
+                break
+        else:
+            groups.append([col])
+            rows_of.append(pattern[:, col].copy())
+    return [np.array(g) for g in groups]
+
+
+class RadauSolver:
+    """Compiled Radau IIA from (t0, y0) with no end time, for the constants ``c`` (FreefallSystem.pack).
+
+    ``pattern`` is the Jacobian's sparsity (rows: derivatives, columns: states), ``typical`` the magnitude of
+    each state for finite-difference steps near zero."""
+
+    def __init__(self, c: np.ndarray, t0: float, y0: np.ndarray, rtol: float, atol: np.ndarray,
+                 pattern: np.ndarray, typical: np.ndarray) -> None:
+        n = y0.size
+        self.c = c
+        self.rtol = rtol
+        self.atol = np.asarray(atol, dtype=float)
+        self.pattern = pattern
+        self.typical = typical
+        self.group_of = np.full(n, -1, dtype=np.int64)
+        groups = column_groups(pattern)
+        for number, members in enumerate(groups):
+            self.group_of[members] = number
+        self.groups = len(groups)
+        self.y = np.array(y0, dtype=float)
+        self.f = rig_rhs(t0, self.y, c)
+        self.y_old = self.y.copy()
+        self.poly = np.zeros((n, 3))
+        self.jac = np.zeros((n, n))
+        self.lu_real, self.lu_complex = np.zeros((n, n)), np.zeros((n, n), dtype=np.complex128)
+        self.pivots_real, self.pivots_complex = np.zeros(n, dtype=np.int64), np.zeros(n, dtype=np.int64)
+        self.work = np.zeros(S_NEWTON_TOLERANCE + 1)
+        self.work[S_T] = self.work[S_T_OLD] = t0
+        self.work[S_H] = initial_step(t0, self.y, self.f, c, rtol, self.atol)
+        self.work[S_NEWTON_TOLERANCE] = max(10 * np.finfo(float).eps / rtol, min(0.03, rtol ** 0.5))
+        finite_difference_jacobian(t0, self.y, self.f, c, self.jac, self.group_of, self.groups, pattern, typical)
+        self.work[S_JAC_CURRENT] = 1.0
+        self.work[S_JACOBIANS] = 1
+        self.work[S_RHS_EVALS] = 2 + self.groups
+        self.status = "running"
+
+    @property
+    def t(self) -> float:
+        """Time (s) of the solver's state."""
+        return float(self.work[S_T])
+
+    def step(self) -> str | None:
+        """Take one step; returns a message when it failed (then ``status`` is "failed")."""
+        code = radau_step(self.work, self.y, self.f, self.y_old, self.poly, self.c, self.rtol, self.atol, self.jac,
+                          self.lu_real, self.pivots_real, self.lu_complex, self.pivots_complex, self.group_of,
+                          self.groups, self.pattern, self.typical)
+        if code == STATUS_OK:
+            return None
+        self.status = "failed"
+        return "required step size is less than spacing between numbers (Newton fails or the error stays large)"
+
+    def dense_output(self) -> Callable[[float], np.ndarray]:
+        """The last step's interpolant, y(t) for t in [t_old, t]."""
+        t_old, h = float(self.work[S_T_OLD]), float(self.work[S_H_PREVIOUS])
+        y_old, poly = self.y_old.copy(), self.poly.copy()
+        return lambda t: dense_value(t, t_old, h, y_old, poly)
+
+    def statistics(self) -> dict[str, int]:
+        """Right-hand side evaluations, Jacobians and LU decompositions so far."""
+        return {"rhs_evaluations": int(self.work[S_RHS_EVALS]), "jacobians": int(self.work[S_JACOBIANS]),
+                "lu_decompositions": int(self.work[S_LU_DECOMPOSITIONS])}

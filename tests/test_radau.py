@@ -1,0 +1,61 @@
+"""The compiled Radau IIA integrator: its coefficients against the literature, its linear algebra against numpy,
+and whole runs against scipy's independent Radau on the same right-hand side."""
+
+import math
+
+import numpy as np
+import pytest
+from freefall_sim.model import FlightCondition, load_nominal
+from freefall_sim.model.extension import run_extension
+from freefall_sim.model.radau import DENSE, ERROR_WEIGHTS, GAMMA, MU_COMPLEX, NODES, TI, T, lu_factor, lu_solve
+
+S6 = math.sqrt(6.0)
+# Radau IIA, s = 3 (Hairer & Wanner, Solving ODEs II, Table IV.5.6).
+BUTCHER = np.array([[(88 - 7 * S6) / 360, (296 - 169 * S6) / 1800, (-2 + 3 * S6) / 225],
+                    [(296 + 169 * S6) / 1800, (88 + 7 * S6) / 360, (-2 - 3 * S6) / 225],
+                    [(16 - S6) / 36, (16 + S6) / 36, 1 / 9]])
+
+
+def test_transform_diagonalises_the_inverse_butcher_matrix_of_the_literature():
+    blocks = np.array([[GAMMA, 0, 0], [0, MU_COMPLEX.real, -MU_COMPLEX.imag], [0, MU_COMPLEX.imag, MU_COMPLEX.real]])
+    np.testing.assert_allclose(T @ blocks @ TI, np.linalg.inv(BUTCHER), atol=1e-10)
+    np.testing.assert_allclose(NODES, BUTCHER.sum(axis=1), rtol=1e-14)
+    eigenvalues = np.sort_complex(np.linalg.eigvals(np.linalg.inv(BUTCHER)))
+    np.testing.assert_allclose(eigenvalues, np.sort_complex([GAMMA, MU_COMPLEX, MU_COMPLEX.conjugate()]))
+
+
+def test_error_weights_and_dense_output_match_the_method():
+    # RADAU5's embedded-formula weights (Hairer & Wanner's code, as scipy also uses them)
+    np.testing.assert_allclose(ERROR_WEIGHTS, np.array([-13 - 7 * S6, -13 + 7 * S6, -1]) / 3, rtol=1e-12)
+    # The dense polynomial through the stages reproduces every stage value at its node.
+    stages = np.random.default_rng(3).normal(size=(3, 5))
+    poly = (DENSE @ stages).T  # (n, 3)
+    for k, c in enumerate(NODES):
+        np.testing.assert_allclose(poly @ np.array([c, c * c, c ** 3]), stages[k], rtol=1e-12, atol=1e-12)
+
+
+@pytest.mark.parametrize("dtype", [np.float64, np.complex128])
+def test_lu_solves_like_numpy_including_pivoting(dtype):
+    rng = np.random.default_rng(7)
+    for n in (2, 4, 35):
+        a = rng.normal(size=(n, n)).astype(dtype)
+        if dtype is np.complex128:
+            a += 1j * rng.normal(size=(n, n))
+        a[0, 0] = 0.0  # needs a row swap
+        b = rng.normal(size=n).astype(dtype)
+        lu, pivots, x = a.copy(), np.zeros(n, dtype=np.int64), b.copy()
+        lu_factor(lu, pivots)
+        lu_solve(lu, pivots, x)
+        np.testing.assert_allclose(x, np.linalg.solve(a, b), rtol=1e-9, atol=1e-12)
+
+
+@pytest.mark.parametrize("overrides", [{}, {"fluid.temperature": -40.0}])
+def test_compiled_radau_matches_scipys_radau(overrides):
+    params = load_nominal().with_values(overrides, "test")
+    flight = FlightCondition.nominal(params)
+    ours = run_extension(params, flight, method="Radau", rtol=1e-6, atol_scale=1e-3)
+    scipys = run_extension(params, flight, method="scipy-Radau", rtol=1e-6, atol_scale=1e-3)
+    for gear_id, gear in ours.gears.items():
+        assert gear.locked
+        assert gear.extension_time == pytest.approx(scipys.gears[gear_id].extension_time, rel=2e-5)
+        assert gear.kinetic_energy_at_lock == pytest.approx(scipys.gears[gear_id].kinetic_energy_at_lock, rel=1e-4)
