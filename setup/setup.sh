@@ -20,7 +20,7 @@ python=${FREEFALL_PYTHON:-python3}
 requirements="$root/setup/requirements.txt"
 constraints=${FREEFALL_CONSTRAINTS:-$root/setup/constraints.txt}
 packages=(freefall_interfaces freefall_sim freefall_monitor freefall_rig)
-nsteps=6
+nsteps=7
 stepno=0
 
 say() { printf 'freefall setup: %s\n' "$*" >&2; }
@@ -143,5 +143,11 @@ fi
 stepno=6
 run "check environment" "the build did not produce importable packages: delete ros_ws/build ros_ws/install and run setup again." \
   bash -c ". '$root/setup/env.sh' && cd / && python -c 'import rclpy, rosbags, scipy, freefall_interfaces.msg, freefall_sim, freefall_monitor, freefall_rig'"
+
+# --- 7. compile the model ------------------------------------------------------------------
+# One short offline run fills the numba cache (.cache/numba), so that no node or test pays the ~10 s compile.
+stepno=7
+run "compile the model" "the model's kernels did not compile: read the numba error above." \
+  bash -c ". '$root/setup/env.sh' && cd / && python -c 'from freefall_sim.model import FlightCondition, load_nominal, run_extension; p = load_nominal(); run_extension(p, FlightCondition.nominal(p))'"
 
 echo "$src_hash" >"$ready"

@@ -31,7 +31,7 @@ def test_broken_pin_names_the_step_and_blocks_the_cli(tmp_path):
     root = sandbox(tmp_path, "numpy\n", "numpy==0.0.0.999\n")
     result = run(root, "setup/setup.sh")
     assert result.returncode != 0
-    assert "step 3/6 'install Python packages' FAILED" in result.stderr
+    assert "step 3/7 'install Python packages' FAILED" in result.stderr
     assert "numpy" in result.stderr  # pip's own words about the pin are shown
     assert "what to do:" in result.stderr
     assert not (root / ".venv" / ".freefall-ready").exists()
@@ -46,6 +46,6 @@ def test_unusable_python_names_the_first_step(tmp_path):
     root = sandbox(tmp_path, "numpy\n", "numpy==2.0.0\n")
     result = run(root, "setup/setup.sh", FREEFALL_PYTHON=str(tmp_path / "no-such-python"))
     assert result.returncode != 0
-    assert "step 1/6 'find Python' FAILED" in result.stderr
+    assert "step 1/7 'find Python' FAILED" in result.stderr
     assert "FREEFALL_PYTHON" in result.stderr
     assert not (root / ".venv").exists()
