@@ -35,8 +35,8 @@ def run(args: argparse.Namespace) -> int:
 
 
 def bench_model(repeat: int) -> dict:
-    """Wall time of one whole extension (all gears to down-lock) with the stiff default solver and with a
-    plain explicit RK45 of the same equations, nominal and cold fluid."""
+    """Wall time of one whole extension (all gears to down-lock) with the compiled stiff default solver, with
+    scipy's Radau and with a plain explicit RK45 (both on the same compiled equations), nominal and cold fluid."""
     from freefall_sim.model import FlightCondition, load_nominal
     from freefall_sim.model.extension import run_extension
     from freefall_sim.model.simulation import DEFAULT_METHOD
@@ -44,13 +44,13 @@ def bench_model(repeat: int) -> dict:
     cases = {"nominal (20 C)": {}, "cold fluid (-40 C)": {"fluid.temperature": -40.0}}
     figures: dict = {"target": "nominal run >= 100x faster than real time", "cases": {}}
     print(f"freefall bench model: median of {repeat} runs per line (wall s; simulated s per wall s)")
-    print(f"{'case':<20} {'solver':<7} {'wall (s)':>9} {'sim (s)':>8} {'x real time':>12} {'steps':>6} "
+    print(f"{'case':<20} {'solver':<11} {'wall (s)':>9} {'sim (s)':>8} {'x real time':>12} {'steps':>6} "
           f"{'vs RK45':>8}  nose time / KE")
     for case, overrides in cases.items():
         params = load_nominal().with_values(overrides, "bench")
         flight = FlightCondition.nominal(params)
         rows = {}
-        for method in (DEFAULT_METHOD, "RK45"):
+        for method in (DEFAULT_METHOD, "scipy-Radau", "RK45"):
             runs = [run_extension(params, flight, method=method) for _ in range(repeat)]
             wall = statistics.median(r.wall_time for r in runs)
             last = runs[-1]
@@ -62,7 +62,7 @@ def bench_model(repeat: int) -> dict:
         baseline = rows["RK45"]["wall_time"]
         for method, row in rows.items():
             row["speedup_vs_rk45"] = baseline / row["wall_time"]
-            print(f"{case:<20} {method:<7} {row['wall_time']:>9.3f} {row['simulated_time']:>8.2f} "
+            print(f"{case:<20} {method:<11} {row['wall_time']:>9.4f} {row['simulated_time']:>8.2f} "
                   f"{row['real_time_ratio']:>11.1f}x {row['solver_steps']:>6d} {row['speedup_vs_rk45']:>7.2f}x  "
                   f"{row['nose_extension_time']:.4f} s / {row['nose_kinetic_energy_at_lock']:.3f} J")
         figures["cases"][case] = rows
