@@ -148,6 +148,6 @@ run "check environment" "the build did not produce importable packages: delete r
 # One short offline run fills the numba cache (.cache/numba), so that no node or test pays the ~10 s compile.
 stepno=7
 run "compile the model" "the model's kernels did not compile: read the numba error above." \
-  bash -c ". '$root/setup/env.sh' && cd / && python -c 'from freefall_sim.model import FlightCondition, load_nominal, run_extension; p = load_nominal(); run_extension(p, FlightCondition.nominal(p))'"
+  bash -c ". '$root/setup/env.sh' && cd / && python -c 'from freefall_sim.model.extension import warm_up; warm_up()'"
 
 echo "$src_hash" >"$ready"

@@ -47,6 +47,7 @@ from std_srvs.srv import Trigger
 from freefall_sim import names
 from freefall_sim.ros_common import StartupError, run_node, seconds_of, time_msg
 from freefall_sim.model import ParameterError, load_parameters
+from freefall_sim.model.extension import warm_up
 from freefall_sim.model.params import ParameterSet
 from freefall_sim.rig_core import (
     Command,
@@ -90,6 +91,7 @@ class SimNode(Node):
             raise StartupError(f"model_params_file: {err}") from None
         params = self._declare_model_parameters(base)
         self.core = RigCore(params, 1.0 / self.rate)
+        warm_up()  # load the compiled model now, not in the tick of the first release
         self._lock = threading.Lock()
         self._scheduled: list[tuple[float, int, Command]] = []  # (due time, arrival order, command)
         self._arrivals = 0

@@ -12,7 +12,7 @@ from collections.abc import Sequence
 from dataclasses import dataclass, field
 
 from freefall_sim.model.flight import FlightCondition
-from freefall_sim.model.params import ParameterSet
+from freefall_sim.model.params import ParameterSet, load_nominal
 from freefall_sim.model.simulation import DEFAULT_METHOD, DEFAULT_RTOL, Simulation
 from freefall_sim.model.system import FreefallSystem, Phase
 from freefall_sim.names import GEAR_IDS
@@ -120,3 +120,12 @@ def run_extension(params: ParameterSet, flight: FlightCondition, *, gear_ids: Se
             peak_angular_velocity=float(history.peak_angular_velocity), peak_pressure=float(history.peak_pressure),
             audit=energy_audit(audit))
     return ExtensionResult(gears, end_time, time.perf_counter() - started, sim.steps, series)
+
+
+def warm_up() -> None:
+    """Load every compiled kernel of the model now, by one nominal extension (~20 ms once loaded).
+
+    numba loads a kernel from its disk cache on the kernel's first call, tens of ms in all; a real-time node
+    calls this at start so that its first release and first lock do not pay it inside a tick."""
+    params = load_nominal()
+    run_extension(params, FlightCondition.nominal(params))

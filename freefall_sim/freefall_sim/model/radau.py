@@ -359,11 +359,11 @@ def column_groups(pattern: np.ndarray) -> list[np.ndarray]:
 class RadauSolver:
     """Compiled Radau IIA from (t0, y0) with no end time, for the constants ``c`` (FreefallSystem.pack).
 
-    ``pattern`` is the Jacobian's sparsity (rows: derivatives, columns: states), ``typical`` the magnitude of
-    each state for finite-difference steps near zero."""
+    ``pattern`` is the Jacobian's sparsity (rows: derivatives, columns: states), ``groups`` its
+    :func:`column_groups`, ``typical`` the magnitude of each state for finite-difference steps near zero."""
 
     def __init__(self, c: np.ndarray, t0: float, y0: np.ndarray, rtol: float, atol: np.ndarray,
-                 pattern: np.ndarray, typical: np.ndarray) -> None:
+                 pattern: np.ndarray, groups: list[np.ndarray], typical: np.ndarray) -> None:
         n = y0.size
         self.c = c
         self.rtol = rtol
@@ -371,7 +371,6 @@ class RadauSolver:
         self.pattern = pattern
         self.typical = typical
         self.group_of = np.full(n, -1, dtype=np.int64)
-        groups = column_groups(pattern)
         for number, members in enumerate(groups):
             self.group_of[members] = number
         self.groups = len(groups)

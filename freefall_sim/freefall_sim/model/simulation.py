@@ -128,8 +128,8 @@ class GroupedJacobian:
 
     def __init__(self, fun, typical: np.ndarray) -> None:  # noqa: ANN001 - the ODE's f(t, y)
         self.fun = fun
-        self.pattern = jacobian_sparsity()
-        self.groups = column_groups(self.pattern)
+        self.pattern = JACOBIAN_PATTERN
+        self.groups = COLUMN_GROUPS
         self.typical = typical
 
     def __call__(self, t: float, y: np.ndarray) -> np.ndarray:
@@ -159,6 +159,11 @@ def typical_magnitudes() -> np.ndarray:
     return typical
 
 
+JACOBIAN_PATTERN = jacobian_sparsity()
+COLUMN_GROUPS = column_groups(JACOBIAN_PATTERN)
+TYPICAL_MAGNITUDES = typical_magnitudes()
+
+
 class Simulation:
     """The rig's physics advanced in time; inputs take effect at the current time."""
 
@@ -174,7 +179,7 @@ class Simulation:
         self.y = system.initial_state()
         self.histories = [GearHistory() for _ in GEAR_IDS]
         self.steps = 0  # accepted solver steps (statistics)
-        self._constants = system.pack()  # of the current solver (the inputs and phases it integrates)
+        self._constants: np.ndarray | None = None  # system.pack() of the inputs and phases in force
         self._solver = None
         self._segment = None  # (t_old, t_new, interpolant) of the solver's last step
         self._pending: tuple[float, int] | None = None  # (time, gear index) of a lock inside that step
@@ -250,23 +255,30 @@ class Simulation:
 
     def outputs(self) -> list:
         """Observable state of every gear now (list of GearOutputs, in gear order)."""
-        return [self.system.gear_outputs(self.y, i) for i in range(len(GEAR_IDS))]
+        constants = self._packed()
+        return [self.system.gear_outputs(self.y, i, constants) for i in range(len(GEAR_IDS))]
+
+    def _packed(self) -> np.ndarray:
+        if self._constants is None:
+            self._constants = self.system.pack()
+        return self._constants
 
     def _restart(self) -> None:
+        self._constants = None  # an input or a phase changed
         self._solver = None
         self._segment = None
         self._pending = None
 
     def _new_solver(self):  # noqa: ANN202 - RadauSolver or a scipy OdeSolver
-        constants = self._constants = self.system.pack()
+        constants = self._packed()
         if self.method == "Radau":
-            return RadauSolver(constants, self.t, self.y, self.rtol, self.atol, jacobian_sparsity(),
-                               typical_magnitudes())
+            return RadauSolver(constants, self.t, self.y, self.rtol, self.atol, JACOBIAN_PATTERN, COLUMN_GROUPS,
+                               TYPICAL_MAGNITUDES)
         def fun(t: float, y: np.ndarray) -> np.ndarray:
             return rig_rhs(t, y, constants)
         options = {"rtol": self.rtol, "atol": self.atol}
         if self.method in ("BDF", "scipy-Radau"):
-            options["jac"] = GroupedJacobian(fun, typical_magnitudes())
+            options["jac"] = GroupedJacobian(fun, TYPICAL_MAGNITUDES)
         return SCIPY_METHODS[self.method](fun, self.t, self.y, np.inf, **options)
 
     def _step(self) -> None:
@@ -330,7 +342,7 @@ class Simulation:
     def _track_peaks(self, y: np.ndarray) -> None:
         for index, gear in enumerate(self.system.gears):
             if gear.phase is Phase.IN_TRANSIT:
-                _, _, p_ext, p_ret = gear_hydraulic_state(y, self._constants, index)
+                _, _, p_ext, p_ret = gear_hydraulic_state(y, self._packed(), index)
                 history = self.histories[index]
                 history.peak_angular_velocity = max(history.peak_angular_velocity, abs(y[index * GEAR_SIZE + OMEGA]))
                 history.peak_pressure = max(history.peak_pressure, p_ext, p_ret)

@@ -298,11 +298,13 @@ class FreefallSystem:
         return rig_rhs(t, np.asarray(y, dtype=float), self.pack())
 
     # ----- outputs --------------------------------------------------------------------------------
-    def gear_outputs(self, y: np.ndarray, index: int) -> GearOutputs:
-        """The gear's observable state in ``y`` (true values, and sensors as their faults make them)."""
+    def gear_outputs(self, y: np.ndarray, index: int, constants: np.ndarray | None = None) -> GearOutputs:
+        """The gear's observable state in ``y`` (true values, and sensors as their faults make them);
+        ``constants`` is :meth:`pack` of the inputs and phases in force (packed here when not given)."""
         gear = self.gears[index]
         b = index * GEAR_SIZE
-        stroke, ds_dalpha, p_ext, p_ret = gear_hydraulic_state(np.asarray(y, dtype=float), self.pack(), index)
+        constants = self.pack() if constants is None else constants
+        stroke, ds_dalpha, p_ext, p_ret = gear_hydraulic_state(np.asarray(y, dtype=float), constants, index)
         omega = y[b + OMEGA]
         phase = gear.phase
         force = gear.actuator.force(p_ext, p_ret) if self.hydraulics else 0.0
