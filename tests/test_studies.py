@@ -20,7 +20,6 @@ from freefall_rig.studies import (
     parse_axis,
     run_sweep,
 )
-from freefall_sim.model import FlightCondition, load_nominal, run_extension
 
 
 @pytest.fixture(scope="module")

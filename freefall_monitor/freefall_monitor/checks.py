@@ -53,6 +53,12 @@ def stamp_of(state: object) -> float:
     return stamp.sec + stamp.nanosec * 1e-9
 
 
+def release_time_of(command: object, last_state: object) -> float:
+    """When a ReleaseCommand seen after ``last_state`` pulls the handle (s): at its stamp when that lies ahead
+    (the sim applies it then), else now, the last state's time (a zero stamp means now)."""
+    return max(stamp_of(command), stamp_of(last_state))
+
+
 @dataclass
 class GearVerdict:
     """One gear's extension result (the fields of a LockEvent)."""

@@ -41,7 +41,7 @@ from freefall_monitor.checks import (
     GearLimits,
     GearVerdict,
     Report,
-    stamp_of,
+    release_time_of,
 )
 from freefall_monitor.recorder import BagRecorder
 from freefall_sim import names
@@ -196,9 +196,9 @@ class MonitorNode(Node):
     # ----- checks ---------------------------------------------------------------------------------
     def _on_release(self, msg: ReleaseCommand) -> None:
         if self._last_state is not None:
-            now = stamp_of(self._last_state)
-            self.judge.command_release(now, list(msg.gear_ids))
-            self.indicator.command_release(now, list(msg.gear_ids))
+            pulled = release_time_of(msg, self._last_state)
+            self.judge.command_release(pulled, list(msg.gear_ids))
+            self.indicator.command_release(pulled, list(msg.gear_ids))
 
     def _on_state(self, state: RigState) -> None:
         self._last_state = state

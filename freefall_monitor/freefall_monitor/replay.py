@@ -16,6 +16,7 @@ from freefall_monitor.checks import (
     GearLimits,
     Report,
     limits_from_diagnostics,
+    release_time_of,
     stamp_of,
 )
 from freefall_monitor.recorder import read_messages
@@ -53,8 +54,8 @@ def replay(path: Path, limits: dict[str, GearLimits] | None = None, disagree_tim
     for topic, _, msg in read_messages(path, topics):
         if topic == names.CMD_RELEASE:
             if last_state is not None:
-                judge.command_release(stamp_of(last_state), list(msg.gear_ids))
-                indicator.command_release(stamp_of(last_state), list(msg.gear_ids))
+                judge.command_release(release_time_of(msg, last_state), list(msg.gear_ids))
+                indicator.command_release(release_time_of(msg, last_state), list(msg.gear_ids))
         elif topic == names.REPORT:
             result.recorded_reports.append(msg)
         elif topic == names.LOCK_EVENTS:

@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import threading
 import time
+from collections import deque
 from collections.abc import Callable, Sequence
 
 from freefall_sim import names
@@ -42,6 +43,7 @@ class RigClient:
         )
         from rclpy.executors import SingleThreadedExecutor
         from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
+        from rosgraph_msgs.msg import Clock
 
         self._lock = threading.Lock()
         self.states: list = []
@@ -50,6 +52,9 @@ class RigClient:
         self.indications: list = []
         self.lock_events: list = []
         self.reports: list = []
+        # (time.monotonic(), sim time) of the newest /clock samples: unlike the states, which are all kept and
+        # may queue behind a busy test thread, a depth-1 /clock reader yields the sim's time of nearly now
+        self.clock_samples: deque[tuple[float, float]] = deque(maxlen=100)
         self.context = rclpy.Context()
         rclpy.init(context=self.context, domain_id=domain_id, signal_handler_options=rclpy.SignalHandlerOptions.NO)
         self.node = rclpy.create_node(name, context=self.context)
@@ -65,6 +70,7 @@ class RigClient:
         latched = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE,
                              durability=DurabilityPolicy.TRANSIENT_LOCAL)
         node.create_subscription(ExtensionReport, names.REPORT, self._keep(self.reports), latched)
+        node.create_subscription(Clock, names.CLOCK, self._on_clock, 1)
         self._executor = SingleThreadedExecutor(context=self.context)
         self._executor.add_node(node)
         self._thread = threading.Thread(target=self._spin, name="freefall-client", daemon=True)
@@ -75,6 +81,15 @@ class RigClient:
             with self._lock:
                 store.append(msg)
         return callback
+
+    def _on_clock(self, msg: object) -> None:
+        with self._lock:
+            self.clock_samples.append((time.monotonic(), stamp_seconds(msg.clock)))
+
+    def sim_clock(self) -> tuple[float, float] | None:
+        """``(time.monotonic(), sim time)`` of the newest /clock received (None in realtime mode: no /clock)."""
+        with self._lock:
+            return self.clock_samples[-1] if self.clock_samples else None
 
     def _on_state(self, msg: object) -> None:
         with self._lock:
@@ -129,6 +144,11 @@ class RigClient:
         """A copy of every RigState received so far."""
         with self._lock:
             return list(self.states)
+
+    def recent_states(self, count: int) -> tuple[list, list[float]]:
+        """The last ``count`` RigStates received and their arrival times (time.monotonic(), s)."""
+        with self._lock:
+            return self.states[-count:], self.state_arrivals[-count:]
 
     # ----- commands ---------------------------------------------------------------------------------
     def release(self, gear_ids: Sequence[str] = (), at: float | None = None) -> None:

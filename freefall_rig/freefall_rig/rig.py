@@ -188,6 +188,23 @@ class Rig:
         """Stamp (s) of the latest state: sim time in fast/lockstep, the node clock in realtime."""
         return stamp_seconds(self.client.latest().header.stamp)
 
+    def sim_now(self) -> float:
+        """The sim's time now (s), as nearly as the rig can tell: the newest /clock in fast and lockstep modes
+        (the states may queue behind a busy caller: :attr:`sim_time` can lag), the node clock in realtime."""
+        if self.mode == "realtime":
+            return time.time()
+        clock = self.client.sim_clock()
+        return self.sim_time if clock is None else max(clock[1], self.sim_time)
+
+    def sim_speed(self) -> float:
+        """Sim seconds per wall second over the last ~100 /clock samples (1 in realtime, 0 while paused)."""
+        samples = list(self.client.clock_samples)
+        if self.mode == "realtime":
+            return 1.0
+        if len(samples) < 2 or samples[-1][0] <= samples[0][0]:
+            return 0.0
+        return (samples[-1][1] - samples[0][1]) / (samples[-1][0] - samples[0][0])
+
     def release(self, gear_ids: Sequence[str] = (), at: float | None = None) -> None:
         """Pull the free-fall handle for ``gear_ids`` (empty = all), now or at stamp time ``at`` (s)."""
         self.client.release(gear_ids, at=at)
@@ -259,3 +276,31 @@ class Rig:
     def wait_sim_time(self, t: float, timeout: float = 120.0) -> None:
         """Wait until the sim's stamps reach ``t`` (s)."""
         self._wait(lambda: self.sim_time >= t, f"sim time {t:.2f} s", timeout)
+
+    def late_commands(self, t: float, timeout: float = 10.0) -> int:
+        """How many commands reached the sim after their stamp had passed (so took effect late), as its first
+        diagnostics stamped at or after sim time ``t`` (s) count them (the sim publishes them every second)."""
+        found: list[int] = []
+
+        def counted() -> bool:
+            for array in list(self.client.diagnostics):
+                if stamp_seconds(array.header.stamp) < t:
+                    continue
+                for status in array.status:
+                    if status.name == f"{names.SIM_NODE}: commands":
+                        found[:] = [int(kv.value) for kv in status.values if kv.key == "late"]
+                        return bool(found)
+            return False
+        self._wait(counted, f"the sim's diagnostics after sim time {t:.2f} s", timeout)
+        return found[0]
+
+    def wait_monitor_time(self, t: float, timeout: float = 30.0) -> None:
+        """Wait until the monitor has judged the states up to sim time ``t`` (s): its indications carry the
+        stamp of the last state it processed (at every change and at 10 Hz). In fast mode the sim runs ahead
+        of the monitor, so what the monitor shows about ``t`` can come after the sim reached it."""
+        from freefall_rig.client import stamp_seconds
+
+        def caught_up() -> bool:
+            indications = self.client.indications
+            return bool(indications) and stamp_seconds(indications[-1].header.stamp) >= t
+        self._wait(caught_up, f"the monitor's indication of sim time {t:.2f} s", timeout)

@@ -12,6 +12,7 @@ from freefall_sim.names import GEAR_IDS
 TICK = 0.01  # s, the sim's default tick (lockstep runs step in it)
 REPORT_MARGIN = 5.0  # s of sim time past the longest limit before a report is given up on
 SETTLE = 3.0  # s of sim time after the last report, for indications that need time (GEAR DISAGREE after 2 s)
+COMMAND_LEAD = 2.0  # s of wall time the timeline's first command gets to reach the sim before it is due
 
 
 @dataclass
@@ -23,6 +24,7 @@ class ScenarioResult:
     bag: Path
     reports: list = field(default_factory=list)  # ExtensionReport messages, in order
     indication_messages: list[str] = field(default_factory=list)
+    late_commands: int = 0  # commands the sim received after their time
     failures: list[str] = field(default_factory=list)
 
     @property
@@ -69,13 +71,22 @@ def run_scenario(scenario: Scenario, *, mode: str | None = None, bag: Path | Non
     with Rig(mode, bag_dir=bag, sim_params=dict(scenario.parameters), monitor_params=limits,
              in_process=in_process) as rig:
         result = ScenarioResult(scenario, mode, rig.bag)
-        start = rig.sim_time + START_MARGIN
+        # Commands are stamped for their time and sent at once; each must reach the sim before it is due, or
+        # it is applied on arrival and commands on different topics arrive in no set order. A fast-mode sim
+        # (~20 sim s per wall s) covers START_MARGIN in 25 ms, so the margin grows with the measured speed.
+        margin = max(START_MARGIN, COMMAND_LEAD * rig.sim_speed())
+        start = rig.sim_now() + margin
         if scenario.flight_condition:
-            rig.set_flight_condition(at=start - START_MARGIN / 2, **scenario.flight_condition)
-        for event in sorted(scenario.timeline, key=lambda e: e.at):
+            rig.set_flight_condition(at=start - margin / 2, **scenario.flight_condition)
+        events = sorted(scenario.timeline, key=lambda e: e.at)
+        for index, event in enumerate(events):
             if event.kind == "reset":
                 _advance(rig, start + event.at)
                 rig.reset()
+                # The events after a reset are sent only now: if the sim already runs close to the next one's
+                # time (fast mode), the rest of the timeline moves later, keeping its spacing.
+                if index + 1 < len(events):
+                    start += max(0.0, rig.sim_now() + margin - (start + events[index + 1].at))
             else:
                 _send(rig, event, start + event.at)
         last = max(e.at for e in scenario.timeline)
@@ -83,7 +94,11 @@ def run_scenario(scenario: Scenario, *, mode: str | None = None, bag: Path | Non
         expected = scenario.extensions
         while len(rig.client.reports) < expected and rig.sim_time < horizon:
             _advance(rig, min(rig.sim_time + 0.5, horizon))
-        _advance(rig, rig.sim_time + SETTLE)  # indications that need time to show (GEAR DISAGREE)
+        settled = rig.sim_time + SETTLE  # indications that need time to show (GEAR DISAGREE)
+        _advance(rig, settled)
+        rig.wait_monitor_time(settled - TICK)  # a lockstep sim stops within a tick of it
+        if rig.mode != "lockstep":  # lockstep waits for the runner: nothing can be late
+            result.late_commands = rig.late_commands(settled - TICK)
         result.reports = list(rig.client.reports)
         result.indication_messages = rig.indication_messages()
     result.failures = judge_expectations(scenario, result, expected)
@@ -113,6 +128,9 @@ def _advance(rig: Rig, t: float) -> None:
 def judge_expectations(scenario: Scenario, result: ScenarioResult, expected_reports: int) -> list[str]:
     """The expectations that the run did not meet, in words."""
     failures = []
+    if result.late_commands:
+        failures.append(f"{result.late_commands} command(s) reached the sim after their time and took effect late "
+                        "(the machine was too busy for this mode's speed): the run is not the scenario; rerun it")
     wanted = scenario.expect_reports if scenario.expect_reports is not None else expected_reports
     if len(result.reports) != wanted:
         failures.append(f"expected {wanted} extension report(s), got {len(result.reports)}")

@@ -14,7 +14,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from freefall_monitor.checks import DEFAULT_LIMITS, GearLimits, judge_gear
-from freefall_sim.model import FlightCondition, ParameterSet, load_parameters, run_extension
+from freefall_sim.model import FlightCondition, load_parameters, run_extension
 from freefall_sim.names import GEAR_IDS
 
 QUANTITIES = ("extension_time", "kinetic_energy_at_lock", "peak_pressure", "peak_angular_velocity")

@@ -96,6 +96,7 @@ class SimNode(Node):
         self._scheduled: list[tuple[float, int, Command]] = []  # (due time, arrival order, command)
         self._arrivals = 0
         self._rejected = 0
+        self._late = 0  # commands whose stamp had passed by more than a tick when they arrived
         self._last_rejection = ""
         self._overruns = 0
         self._lateness: deque[float] = deque(maxlen=2000)  # s, realtime ticks
@@ -198,9 +199,13 @@ class SimNode(Node):
         try:
             with self._lock:
                 command = build()
-                due = seconds_of(stamp)
+                due, now = seconds_of(stamp), self._now()
                 self._arrivals += 1
-                if due <= self._now():
+                if due <= now:
+                    if due > 0.0 and now - due > self.core.tick_period:  # stamped for a time already past
+                        self._late += 1
+                        self.get_logger().warning(f"{what} stamped for {due:.3f} s arrived at {now:.3f} s: "
+                                                  "applied at the next tick, late")
                     self.core.submit(command)
                 else:
                     self._scheduled.append((due, self._arrivals, command))
@@ -225,7 +230,10 @@ class SimNode(Node):
         self.get_logger().warning(text)
         self._publish_diagnostics(extra=DiagnosticStatus(
             level=DiagnosticStatus.WARN, name=f"{names.SIM_NODE}: commands", message=text,
-            hardware_id=names.SIM_NODE, values=[KeyValue(key="rejected", value=str(self._rejected))]))
+            hardware_id=names.SIM_NODE, values=self._command_counts()))
+
+    def _command_counts(self) -> list[KeyValue]:
+        return [KeyValue(key="rejected", value=str(self._rejected)), KeyValue(key="late", value=str(self._late))]
 
     def _on_reset(self, request: Trigger.Request, response: Trigger.Response) -> Trigger.Response:
         with self._lock:
@@ -385,7 +393,7 @@ class SimNode(Node):
         commands = extra or DiagnosticStatus(
             level=DiagnosticStatus.OK, name=f"{names.SIM_NODE}: commands", hardware_id=names.SIM_NODE,
             message=self._last_rejection or "no command rejected",
-            values=[KeyValue(key="rejected", value=str(self._rejected))])
+            values=self._command_counts())
         array = DiagnosticArray(status=[model, solver, commands])
         array.header.stamp = self._stamp()
         self._diag_pub.publish(array)

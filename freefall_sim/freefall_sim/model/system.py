@@ -13,11 +13,13 @@ cavitates (a flag in the state) rather than drop below the floor.
 State vector: per gear (in GEAR_IDS order) the 11 values of ``GEAR_STATES``, then the manifold's stored volume
 and the return-line flow. Energy terms are integrated with the state so the audit uses the solver's own
 accuracy.
+
+The right-hand side is compiled (:func:`rig_rhs`): it composes the elements' kernels over a flat constants
+array that :meth:`FreefallSystem.pack` fills from the bound elements, the inputs and the gears' phases.
 """
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass, field
 from enum import IntEnum
 
