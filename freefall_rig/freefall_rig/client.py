@@ -54,7 +54,7 @@ class RigClient:
         self.reports: list = []
         # (time.monotonic(), sim time) of the newest /clock samples: unlike the states, which are all kept and
         # may queue behind a busy test thread, a depth-1 /clock reader yields the sim's time of nearly now
-        self.clock_samples: deque[tuple[float, float]] = deque(maxlen=100)
+        self.clock_samples: deque[tuple[float, float]] = deque(maxlen=5000)
         self.context = rclpy.Context()
         rclpy.init(context=self.context, domain_id=domain_id, signal_handler_options=rclpy.SignalHandlerOptions.NO)
         self.node = rclpy.create_node(name, context=self.context)

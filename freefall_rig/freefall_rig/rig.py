@@ -196,14 +196,22 @@ class Rig:
         clock = self.client.sim_clock()
         return self.sim_time if clock is None else max(clock[1], self.sim_time)
 
-    def sim_speed(self) -> float:
-        """Sim seconds per wall second over the last ~100 /clock samples (1 in realtime, 0 while paused)."""
-        samples = list(self.client.clock_samples)
-        if self.mode == "realtime":
-            return 1.0
-        if len(samples) < 2 or samples[-1][0] <= samples[0][0]:
-            return 0.0
-        return (samples[-1][1] - samples[0][1]) / (samples[-1][0] - samples[0][0])
+    def sim_speed(self, span: float = 0.3, timeout: float = 10.0) -> float:
+        """Sim seconds per wall second, over /clock samples spanning ``span`` s of wall time (waits for them
+        up to ``timeout`` s: a fast-mode sim is at full speed from its first tick); 1 in realtime, 0 in
+        lockstep (the sim waits for steps)."""
+        if self.mode != "fast":
+            return 1.0 if self.mode == "realtime" else 0.0
+        measured: list[float] = []
+
+        def enough() -> bool:
+            samples = list(self.client.clock_samples)
+            if len(samples) < 2 or samples[-1][0] - samples[0][0] < span:
+                return False
+            measured[:] = [(samples[-1][1] - samples[0][1]) / (samples[-1][0] - samples[0][0])]
+            return True
+        self._wait(enough, f"{span:g} s of /clock to measure the sim's speed", timeout)
+        return measured[0]
 
     def release(self, gear_ids: Sequence[str] = (), at: float | None = None) -> None:
         """Pull the free-fall handle for ``gear_ids`` (empty = all), now or at stamp time ``at`` (s)."""

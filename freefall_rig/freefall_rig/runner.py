@@ -12,7 +12,7 @@ from freefall_sim.names import GEAR_IDS
 TICK = 0.01  # s, the sim's default tick (lockstep runs step in it)
 REPORT_MARGIN = 5.0  # s of sim time past the longest limit before a report is given up on
 SETTLE = 3.0  # s of sim time after the last report, for indications that need time (GEAR DISAGREE after 2 s)
-COMMAND_LEAD = 2.0  # s of wall time the timeline's first command gets to reach the sim before it is due
+COMMAND_LEAD = 1.0  # s of wall time the timeline's first command gets to reach the sim before it is due
 
 
 @dataclass
