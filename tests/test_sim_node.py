@@ -176,6 +176,29 @@ def test_downlock_sensor_failure_reports_false_while_locked(start_sim):
     assert times["right_main_gear"] == pytest.approx(times["left_main_gear"])  # the physics is untouched
 
 
+def late_count(client: RigClient) -> int | None:
+    """The sim's count of late commands in the newest diagnostics that carry it."""
+    for array in reversed(list(client.diagnostics)):
+        for status in array.status:
+            for kv in status.values:
+                if kv.key == "late":
+                    return int(kv.value)
+    return None
+
+
+def test_a_command_stamped_in_the_past_is_applied_at_once_and_counted_late(start_sim):
+    _, client = start_sim("lockstep")
+    client.wait_for(lambda: late_count(client) == 0, 10, "diagnostics with late = 0")
+    now = stamp_seconds(client.step(100).sim_time)
+    client.set_flight_condition(roll=0.05)  # unstamped: now, not late
+    client.release(["nose_gear"], at=now - 0.5)  # its time has passed
+    time.sleep(0.3)
+    client.step(1)
+    client.wait_for_state(lambda s: gear(s, "nose_gear").phase == IN_TRANSIT and s.flight_condition.roll != 0.0,
+                          10, "both commands applied at the next tick")
+    client.wait_for(lambda: late_count(client) == 1, 10, "late = 1 on /diagnostics")
+
+
 def test_lockstep_advances_only_on_step(start_sim):
     _, client = start_sim("lockstep")
     before = client.latest()

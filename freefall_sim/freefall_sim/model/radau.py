@@ -58,7 +58,7 @@ NEWTON_MAXITER = 6
 MIN_FACTOR, MAX_FACTOR = 0.2, 10.0
 # Scalar work slots of a solver (one float array, so the compiled step keeps its state between calls).
 (S_T, S_H, S_H_PREVIOUS, S_ERROR_PREVIOUS, S_T_OLD, S_H_LU, S_JAC_CURRENT, S_HAS_POLY, S_REJECTED,
- S_RHS_EVALS, S_JACOBIANS, S_LU_DECOMPOSITIONS, S_NEWTON_TOLERANCE) = range(13)
+ S_NEWTON_TOLERANCE) = range(10)
 STATUS_OK, STATUS_STEP_TOO_SMALL = 0, 1
 
 
@@ -156,7 +156,7 @@ def _decompose(h: float, jac: np.ndarray, lu_real: np.ndarray, pivots_real: np.n
 @kernel
 def _newton(t: float, y: np.ndarray, h: float, z: np.ndarray, scale: np.ndarray, c: np.ndarray,
             lu_real: np.ndarray, pivots_real: np.ndarray, lu_complex: np.ndarray, pivots_complex: np.ndarray,
-            tolerance: float, work: np.ndarray) -> tuple[bool, int, float]:
+            tolerance: float) -> tuple[bool, int, float]:
     """Solve the collocation system for the stage increments ``z`` (3 x n, in place from its initial guess).
 
     Returns (converged, iterations, last convergence rate)."""
@@ -174,7 +174,6 @@ def _newton(t: float, y: np.ndarray, h: float, z: np.ndarray, scale: np.ndarray,
     for iteration in range(NEWTON_MAXITER):
         for k in range(3):
             stage_f[k] = rig_rhs(t + NODES[k] * h, y + z[k], c)
-        work[S_RHS_EVALS] += 3
         for k in range(3):
             for i in range(n):
                 if not math.isfinite(stage_f[k, i]):
@@ -235,7 +234,6 @@ def radau_step(work: np.ndarray, y: np.ndarray, f: np.ndarray, y_old: np.ndarray
         if work[S_H_LU] != h:
             _decompose(h, jac, lu_real, pivots_real, lu_complex, pivots_complex)
             work[S_H_LU] = h
-            work[S_LU_DECOMPOSITIONS] += 1
         # Initial guess: the previous step's collocation polynomial extrapolated over the new step.
         if work[S_HAS_POLY] != 0.0:
             ratio = h / work[S_H_PREVIOUS]
@@ -247,12 +245,10 @@ def radau_step(work: np.ndarray, y: np.ndarray, f: np.ndarray, y_old: np.ndarray
         else:
             z[:, :] = 0.0
         converged, iterations, rate = _newton(t, y, h, z, scale, c, lu_real, pivots_real, lu_complex,
-                                              pivots_complex, work[S_NEWTON_TOLERANCE], work)
+                                              pivots_complex, work[S_NEWTON_TOLERANCE])
         if not converged:
             if work[S_JAC_CURRENT] == 0.0:
                 finite_difference_jacobian(t, y, f, c, jac, group_of, groups, pattern, typical)
-                work[S_JACOBIANS] += 1
-                work[S_RHS_EVALS] += groups
                 work[S_JAC_CURRENT] = 1.0
                 work[S_H_LU] = 0.0
             else:
@@ -270,7 +266,6 @@ def radau_step(work: np.ndarray, y: np.ndarray, f: np.ndarray, y_old: np.ndarray
         lu_solve(lu_real, pivots_real, error)
         if work[S_REJECTED] != 0.0 or work[S_HAS_POLY] == 0.0:  # first or rejected step: filter once more
             filtered = rig_rhs(t, y + error, c)
-            work[S_RHS_EVALS] += 1
             for i in range(n):
                 error[i] = filtered[i] + correction[i] - f[i]
             lu_solve(lu_real, pivots_real, error)
@@ -299,7 +294,6 @@ def radau_step(work: np.ndarray, y: np.ndarray, f: np.ndarray, y_old: np.ndarray
         y[:] = y_new
         work[S_T] = t + h
         f[:] = rig_rhs(t + h, y, c)
-        work[S_RHS_EVALS] += 1
         work[S_H_PREVIOUS] = h
         work[S_ERROR_PREVIOUS] = error_norm
         work[S_HAS_POLY] = 1.0
@@ -308,8 +302,6 @@ def radau_step(work: np.ndarray, y: np.ndarray, f: np.ndarray, y_old: np.ndarray
         work[S_H] = h if 1.0 <= factor < 1.2 else h * factor
         if iterations > 2 and rate > 1e-3:  # Newton slowed down: the Jacobian is stale
             finite_difference_jacobian(work[S_T], y, f, c, jac, group_of, groups, pattern, typical)
-            work[S_JACOBIANS] += 1
-            work[S_RHS_EVALS] += groups
             work[S_H_LU] = 0.0
             work[S_JAC_CURRENT] = 1.0
         else:
@@ -340,40 +332,50 @@ def initial_step(t: float, y: np.ndarray, f: np.ndarray, c: np.ndarray, rtol: fl
     return min(100.0 * h0, h1)
 
 
-def column_groups(pattern: np.ndarray) -> list[np.ndarray]:
-    """Greedy partition of the columns read by anyone into groups that share no row (perturbed together)."""
-    groups: list[list[int]] = []
+def column_groups(pattern: np.ndarray) -> np.ndarray:
+    """Each column's group (-1: no derivative reads it), from a greedy partition of the columns into groups
+    that share no row, so that one evaluation perturbs a whole group."""
+    group_of = np.full(pattern.shape[1], -1, dtype=np.int64)
     rows_of: list[np.ndarray] = []
     for col in np.flatnonzero(pattern.any(axis=0)):
-        for members, rows in zip(groups, rows_of):
+        for number, rows in enumerate(rows_of):
             if not (rows & pattern[:, col]).any():
-                members.append(col)
                 rows |= pattern[:, col]
+                group_of[col] = number
                 break
         else:
-            groups.append([col])
+            group_of[col] = len(rows_of)
             rows_of.append(pattern[:, col].copy())
-    return [np.array(g) for g in groups]
+    return group_of
+
+
+@kernel
+def grouped_jacobian(t: float, y: np.ndarray, c: np.ndarray, group_of: np.ndarray, pattern: np.ndarray,
+                     typical: np.ndarray) -> np.ndarray:
+    """The Jacobian of rig_rhs at (t, y), as :func:`finite_difference_jacobian` computes it (for scipy's
+    solvers)."""
+    n = y.shape[0]
+    jac = np.zeros((n, n))
+    finite_difference_jacobian(t, y, rig_rhs(t, y, c), c, jac, group_of, group_of.max() + 1, pattern, typical)
+    return jac
 
 
 class RadauSolver:
     """Compiled Radau IIA from (t0, y0) with no end time, for the constants ``c`` (FreefallSystem.pack).
 
-    ``pattern`` is the Jacobian's sparsity (rows: derivatives, columns: states), ``groups`` its
+    ``pattern`` is the Jacobian's sparsity (rows: derivatives, columns: states), ``group_of`` its
     :func:`column_groups`, ``typical`` the magnitude of each state for finite-difference steps near zero."""
 
     def __init__(self, c: np.ndarray, t0: float, y0: np.ndarray, rtol: float, atol: np.ndarray,
-                 pattern: np.ndarray, groups: list[np.ndarray], typical: np.ndarray) -> None:
+                 pattern: np.ndarray, group_of: np.ndarray, typical: np.ndarray) -> None:
         n = y0.size
         self.c = c
         self.rtol = rtol
         self.atol = np.asarray(atol, dtype=float)
         self.pattern = pattern
         self.typical = typical
-        self.group_of = np.full(n, -1, dtype=np.int64)
-        for number, members in enumerate(groups):
-            self.group_of[members] = number
-        self.groups = len(groups)
+        self.group_of = group_of
+        self.groups = int(group_of.max()) + 1
         self.y = np.array(y0, dtype=float)
         self.f = rig_rhs(t0, self.y, c)
         self.y_old = self.y.copy()
@@ -387,8 +389,6 @@ class RadauSolver:
         self.work[S_NEWTON_TOLERANCE] = max(10 * np.finfo(float).eps / rtol, min(0.03, rtol ** 0.5))
         finite_difference_jacobian(t0, self.y, self.f, c, self.jac, self.group_of, self.groups, pattern, typical)
         self.work[S_JAC_CURRENT] = 1.0
-        self.work[S_JACOBIANS] = 1
-        self.work[S_RHS_EVALS] = 2 + self.groups
         self.status = "running"
 
     @property
@@ -411,8 +411,3 @@ class RadauSolver:
         t_old, h = float(self.work[S_T_OLD]), float(self.work[S_H_PREVIOUS])
         y_old, poly = self.y_old.copy(), self.poly.copy()
         return lambda t: dense_value(t, t_old, h, y_old, poly)
-
-    def statistics(self) -> dict[str, int]:
-        """Right-hand side evaluations, Jacobians and LU decompositions so far."""
-        return {"rhs_evaluations": int(self.work[S_RHS_EVALS]), "jacobians": int(self.work[S_JACOBIANS]),
-                "lu_decompositions": int(self.work[S_LU_DECOMPOSITIONS])}

@@ -22,7 +22,7 @@ import numpy as np
 from scipy.integrate import BDF, LSODA, RK45, Radau
 from scipy.optimize import brentq
 
-from freefall_sim.model.radau import RadauSolver, column_groups
+from freefall_sim.model.radau import RadauSolver, column_groups, grouped_jacobian
 
 from freefall_sim.model.flight import FlightCondition
 from freefall_sim.model.system import (
@@ -118,34 +118,6 @@ def jacobian_sparsity() -> np.ndarray:
     return pattern
 
 
-class GroupedJacobian:
-    """Dense forward-difference Jacobian of the rig's ODE in ~a third of the evaluations of a plain one.
-
-    Columns whose rows do not overlap (the same state of different gears) are perturbed in one evaluation;
-    the zero columns of the energy quadratures are never perturbed. Steps are sqrt(eps) relative to the state,
-    or to a typical magnitude per state when the state is near zero.
-    """
-
-    def __init__(self, fun, typical: np.ndarray) -> None:  # noqa: ANN001 - the ODE's f(t, y)
-        self.fun = fun
-        self.pattern = JACOBIAN_PATTERN
-        self.groups = COLUMN_GROUPS
-        self.typical = typical
-
-    def __call__(self, t: float, y: np.ndarray) -> np.ndarray:
-        f0 = self.fun(t, y)
-        jac = np.zeros((STATE_SIZE, STATE_SIZE))
-        steps = 1.5e-8 * np.maximum(np.abs(y), self.typical)
-        for group in self.groups:
-            shifted = y.copy()
-            shifted[group] += steps[group]
-            diff = self.fun(t, shifted) - f0
-            for col in group:
-                rows = self.pattern[:, col]
-                jac[rows, col] = diff[rows] / steps[col]
-        return jac
-
-
 def typical_magnitudes() -> np.ndarray:
     """Magnitude of each state at which a perturbation is sized when the state itself is near zero."""
     per_gear = np.empty(GEAR_SIZE)
@@ -160,7 +132,7 @@ def typical_magnitudes() -> np.ndarray:
 
 
 JACOBIAN_PATTERN = jacobian_sparsity()
-COLUMN_GROUPS = column_groups(JACOBIAN_PATTERN)
+COLUMN_GROUPS = column_groups(JACOBIAN_PATTERN)  # each state's perturbation group
 TYPICAL_MAGNITUDES = typical_magnitudes()
 
 
@@ -278,7 +250,9 @@ class Simulation:
             return rig_rhs(t, y, constants)
         options = {"rtol": self.rtol, "atol": self.atol}
         if self.method in ("BDF", "scipy-Radau"):
-            options["jac"] = GroupedJacobian(fun, TYPICAL_MAGNITUDES)
+            def jac(t: float, y: np.ndarray) -> np.ndarray:
+                return grouped_jacobian(t, y, constants, COLUMN_GROUPS, JACOBIAN_PATTERN, TYPICAL_MAGNITUDES)
+            options["jac"] = jac
         return SCIPY_METHODS[self.method](fun, self.t, self.y, np.inf, **options)
 
     def _step(self) -> None:
@@ -297,13 +271,16 @@ class Simulation:
 
     def _find_lock(self, t_old: float, t_new: float, interpolant) -> tuple[float, int] | None:  # noqa: ANN001
         earliest = None
+        margin = self.system.lock_margin
+        y_new = y_old = None  # the step's ends, each evaluated at most once
         for index, gear in enumerate(self.system.gears):
             if gear.phase is not Phase.IN_TRANSIT:
                 continue
-            margin = self.system.lock_margin
-            if margin(interpolant(t_new), index) > 0.0:
+            y_new = interpolant(t_new) if y_new is None else y_new
+            if margin(y_new, index) > 0.0:
                 continue
-            if margin(interpolant(t_old), index) <= 0.0:
+            y_old = interpolant(t_old) if y_old is None else y_old
+            if margin(y_old, index) <= 0.0:
                 t_lock = t_old
             else:
                 t_lock = brentq(lambda t, i=index: margin(interpolant(t), i), t_old, t_new, xtol=1e-12, rtol=1e-12)
