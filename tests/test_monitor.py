@@ -103,7 +103,9 @@ def test_bag_opens_with_an_independent_reader_and_holds_every_tick(nodes):
     sim, monitor, client, bag = nodes("fast")
     client.release()
     client.wait_for(lambda: client.reports, 60, "the monitor's report")
-    time.sleep(0.5)
+    sim.stop()  # then let the monitor take what is queued: its bag ends where the sim did
+    last = stamp_seconds(client.latest().header.stamp)
+    client.wait_for(lambda: stamp_seconds(client.indications[-1].header.stamp) >= last, 30, "the monitor to catch up")
     monitor.stop()
     files = sorted(bag.glob("*/*.mcap"))
     assert files

@@ -5,8 +5,10 @@ Modes (parameter ``mode``):
 - ``realtime``: a stepping thread ticks at ``publish_rate`` against the wall clock scaled by
   ``real_time_factor``. Tick k is due at ``start + k / (rate * factor)``; a late tick is caught up at once (no
   drift) and counted as an overrun on ``/diagnostics``. Stamps are the node's clock.
-- ``fast``: ticks back to back, as fast as the machine allows; publishes ``/clock`` with the sim time, and
-  stamps are sim time.
+- ``fast``: ticks back to back, as fast as the machine and the monitor allow: the sim keeps within
+  ``fast_max_lead`` s of sim time of the last state ``freefall_monitor`` has judged (the stamp of its
+  ``/freefall/indication``), so the monitor and its bag see every tick; with no monitor, or one silent for
+  ``MONITOR_PATIENCE``, it runs free. Publishes ``/clock`` with the sim time, and stamps are sim time.
 - ``lockstep``: ticks only when ``/freefall_sim/step`` asks; publishes ``/clock``; stamps are sim time.
 
 Every tick publishes ``/freefall/state`` and ``/joint_states`` with the same stamp. Commands are validated in
@@ -29,6 +31,7 @@ from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from freefall_interfaces.msg import (
     ActuatorHydraulics,
     FaultCommand,
+    GearIndication,
     GearState,
     HydraulicState,
     ReleaseCommand,
@@ -70,6 +73,12 @@ BURST_DEPTH = 2000
 # Fast mode sleeps this long between ticks: a real sleep hands the GIL to the executor thread (commands,
 # services); without it the stepping thread, which drops the GIL only inside rclpy calls, starves it.
 FAST_MODE_YIELD = 1e-4  # s
+# Fast mode keeps pace with the monitor (its indications carry the stamp of the last state it judged, at 10 Hz of
+# wall time and at every change): a Python monitor handles ~3 messages a tick at well under the sim's ~2000
+# ticks/s, and a queue that grows without end first slows it further, then loses ticks. A monitor whose
+# indications stop for this long is taken as gone, and the sim runs free.
+MONITOR_PATIENCE = 1.0  # s of wall time
+FAST_MODE_WAIT = 1e-3  # s of wall time between looks at the monitor's progress
 
 
 class SimNode(Node):
@@ -81,6 +90,9 @@ class SimNode(Node):
         self.rate = self._declare_number("publish_rate", 100.0, 1.0, 1000.0, "Hz", "ticks (and states) per second")
         self.real_time_factor = self._declare_number("real_time_factor", 1.0, 0.01, 100.0, "-",
                                                      "sim seconds per wall second (realtime mode)")
+        self.fast_max_lead = self._declare_number(
+            "fast_max_lead", 3.0, 0.0, 3600.0, "s",
+            "fast mode: most sim time ahead of the monitor's last judged state; 0 = run free")
         params_file = self.declare_parameter(
             "model_params_file", "", ParameterDescriptor(
                 description="model parameter YAML (layout of config/nominal.yaml); empty = the packaged "
@@ -105,6 +117,9 @@ class SimNode(Node):
         self._stop = threading.Event()
         self._reset_done = threading.Event()
         self._rebase = False  # set when real_time_factor changes: the realtime schedule restarts
+        self._monitor_progress: tuple[float, float] | None = None  # (stamp s, monotonic arrival s), fast mode
+        self._monitor_followed = True  # False while the sim runs free of a silent monitor
+        self._paced = 0.0  # s of wall time fast mode waited for the monitor
 
         depth = QOS_DEPTH if self.mode == "realtime" else BURST_DEPTH
         self._state_pub = self.create_publisher(RigState, names.RIG_STATE, depth)
@@ -115,6 +130,8 @@ class SimNode(Node):
         self.create_subscription(FlightConditionMsg, names.CMD_FLIGHT_CONDITION, self._on_flight_condition,
                                  QOS_DEPTH)
         self.create_subscription(FaultCommand, names.CMD_FAULT, self._on_fault, QOS_DEPTH)
+        if self.mode == "fast" and self.fast_max_lead > 0:
+            self.create_subscription(GearIndication, names.INDICATION, self._on_indication, QOS_DEPTH)
         self.create_service(Trigger, names.RESET, self._on_reset)
         self.create_service(Step, names.STEP, self._on_step)
         self.add_on_set_parameters_callback(self._on_set_parameters)
@@ -224,6 +241,9 @@ class SimNode(Node):
     def _on_fault(self, msg: FaultCommand) -> None:
         self._accept("fault", msg.header.stamp, lambda: validate_fault(msg.gear_id, msg.fault, msg.magnitude))
 
+    def _on_indication(self, msg: GearIndication) -> None:
+        self._monitor_progress = (seconds_of(msg.header.stamp), time.monotonic())
+
     def _reject(self, text: str) -> None:
         self._rejected += 1
         self._last_rejection = text
@@ -297,9 +317,31 @@ class SimNode(Node):
                     k += behind
                     for _ in range(behind):
                         self._tick(publish=False)
-            elif self._stop.wait(FAST_MODE_YIELD):
-                break
+            else:
+                waiting, began = self._ahead_of_monitor(), time.monotonic()
+                if self._stop.wait(FAST_MODE_WAIT if waiting else FAST_MODE_YIELD):
+                    break
+                if waiting:
+                    self._paced += time.monotonic() - began
+                    continue
             self._tick()
+
+    def _ahead_of_monitor(self) -> bool:
+        """Fast mode: whether the sim is more than ``fast_max_lead`` ahead of the monitor's last judged state
+        (never while no monitor has spoken, or after it fell silent for MONITOR_PATIENCE)."""
+        progress = self._monitor_progress
+        if progress is None:
+            return False
+        stamp, arrival = progress
+        followed = time.monotonic() - arrival < MONITOR_PATIENCE
+        if followed != self._monitor_followed:
+            self._monitor_followed = followed
+            if followed:
+                self.get_logger().info("freefall_monitor follows again: fast mode keeps pace with it")
+            else:
+                self.get_logger().warning(f"no indication from freefall_monitor for {MONITOR_PATIENCE:g} s: "
+                                          "fast mode runs free")
+        return followed and self.core.time - stamp > self.fast_max_lead
 
     def _tick(self, publish: bool = True) -> None:
         began = time.perf_counter()
@@ -379,6 +421,8 @@ class SimNode(Node):
                                     KeyValue(key="active_faults", value=str(self.core.active_faults()))])
         solver_values = [KeyValue(key="mode", value=self.mode), KeyValue(key="solver_steps", value=str(steps)),
                          KeyValue(key="overruns", value=str(self._overruns))]
+        if self.mode == "fast":
+            solver_values.append(KeyValue(key="waited_for_monitor_s", value=f"{self._paced:.3f}"))
         if cost:
             solver_values.append(KeyValue(key="tick_cost_median_ms", value=f"{statistics.median(cost) * 1e3:.3f}"))
         if lateness:
