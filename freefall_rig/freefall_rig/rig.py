@@ -282,8 +282,11 @@ class Rig:
         return self.client.reports[count - 1]
 
     def wait_sim_time(self, t: float, timeout: float = 120.0) -> None:
-        """Wait until the sim's stamps reach ``t`` (s)."""
+        """Wait until the sim's stamps reach ``t`` (s) and the monitor has judged the states up to then, so
+        :meth:`indication` and :meth:`indication_messages` show what the cockpit showed at ``t`` (in fast mode
+        the monitor can trail the sim by many ticks)."""
         self._wait(lambda: self.sim_time >= t, f"sim time {t:.2f} s", timeout)
+        self.wait_monitor_time(t, timeout)
 
     def late_commands(self, t: float, timeout: float = 10.0) -> int:
         """How many commands reached the sim after their stamp had passed (so took effect late), as its first
@@ -306,8 +309,6 @@ class Rig:
         """Wait until the monitor has judged the states up to sim time ``t`` (s): its indications carry the
         stamp of the last state it processed (at every change and at 10 Hz). In fast mode the sim runs ahead
         of the monitor, so what the monitor shows about ``t`` can come after the sim reached it."""
-        from freefall_rig.client import stamp_seconds
-
         def caught_up() -> bool:
             indications = self.client.indications
             return bool(indications) and stamp_seconds(indications[-1].header.stamp) >= t

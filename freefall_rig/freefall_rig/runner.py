@@ -95,8 +95,7 @@ def run_scenario(scenario: Scenario, *, mode: str | None = None, bag: Path | Non
         while len(rig.client.reports) < expected and rig.sim_time < horizon:
             _advance(rig, min(rig.sim_time + 0.5, horizon))
         settled = rig.sim_time + SETTLE  # indications that need time to show (GEAR DISAGREE)
-        _advance(rig, settled)
-        rig.wait_monitor_time(settled - TICK)  # a lockstep sim stops within a tick of it
+        _advance(rig, settled)  # and the monitor's judgement of it
         if rig.mode != "lockstep":  # lockstep waits for the runner: nothing can be late
             result.late_commands = rig.late_commands(settled - TICK)
         result.reports = list(rig.client.reports)
