@@ -16,6 +16,7 @@ from collections.abc import Callable, Sequence
 from freefall_sim import names
 
 DEFAULT_TIMEOUT = 30.0  # s of wall time
+SPIN_PERIOD = 0.1  # s: how soon the spinning thread sees close()
 FLIGHT_FIELDS = ("true_airspeed", "pressure_altitude", "roll", "pitch", "angle_of_attack", "normal_load_factor")
 
 
@@ -73,6 +74,8 @@ class RigClient:
         node.create_subscription(Clock, names.CLOCK, self._on_clock, 1)
         self._executor = SingleThreadedExecutor(context=self.context)
         self._executor.add_node(node)
+        self._spinning = threading.Event()
+        self._spinning.set()
         self._thread = threading.Thread(target=self._spin, name="freefall-client", daemon=True)
         self._thread.start()
 
@@ -97,12 +100,10 @@ class RigClient:
             self.state_arrivals.append(time.monotonic())
 
     def _spin(self) -> None:
-        import contextlib
-
-        from rclpy.executors import ExternalShutdownException
-
-        with contextlib.suppress(ExternalShutdownException):
-            self._executor.spin()
+        # The spinning thread stops itself: an executor shut down from another thread mid-callback raises
+        # InvalidHandle in this one (rclpy destroys its guard condition under it).
+        while self._spinning.is_set():
+            self._executor.spin_once(timeout_sec=SPIN_PERIOD)
 
     # ----- waiting ----------------------------------------------------------------------------------
     def wait_for(self, predicate: Callable[[], bool], timeout: float = DEFAULT_TIMEOUT, what: str = "condition",
@@ -232,12 +233,13 @@ class RigClient:
 
     def close(self) -> None:
         """Stop the executor thread and shut the context down (idempotent)."""
-        if self._executor is not None:
-            self._executor.shutdown(timeout_sec=2.0)
-            self._executor = None
+        self._spinning.clear()
         if self._thread is not None:
             self._thread.join(timeout=5.0)
             self._thread = None
+        if self._executor is not None:
+            self._executor.shutdown(timeout_sec=2.0)
+            self._executor = None
         if self.context is not None:
             self.node.destroy_node()
             self.context.try_shutdown()
