@@ -160,3 +160,19 @@ def test_node_dies_with_a_killed_test_run(pytester):
     finally:
         run.kill()
         run.wait()
+
+
+def test_the_bench_latency_baseline_answers_a_release_at_once(node_process, ros_domain):
+    from freefall_rig.client import RigClient
+
+    node_process([sys.executable, "-m", "freefall_cli.baseline_node"], name="baseline")
+    with RigClient(ros_domain) as client:
+        client.wait_for_sim(30)
+        assert client.reset().success
+        client.wait_for(lambda: client.latest().gears[0].phase == 0, 5, "an up-locked state after the reset")
+        mark = len(client.snapshot())
+        client.release(["nose_gear"])
+        moving = client.wait_for_state(lambda s: s.gears[0].phase == 1, 5, "IN_TRANSIT", after=mark)
+        assert [g.phase for g in moving.gears[1:]] == [0, 0]  # only the gear released moves
+        client.release()
+        client.wait_for_state(lambda s: all(g.phase == 1 for g in s.gears), 5, "every gear IN_TRANSIT")

@@ -94,9 +94,45 @@ def _diagnostic(client, key: str) -> float | None:  # noqa: ANN001 - RigClient
     return None
 
 
-def bench_node(repeat: int) -> dict:
-    """freefall_sim at 100 Hz: realtime tick lateness, CPU share, command-to-effect latency; fast-mode speed."""
+def _release_latencies(client, count: int) -> list[float]:  # noqa: ANN001 - RigClient
+    """Sorted ms from each release's publish to the client's receipt of the first state showing the nose gear
+    IN_TRANSIT, over ``count`` releases, each after a reset."""
     import random
+    import time
+
+    rng = random.Random(1)
+    latencies = []
+    for _ in range(count):
+        client.reset()
+        time.sleep(rng.uniform(0.02, 0.03))  # a release arrives at any phase of the tick, not right after one
+        mark = len(client.snapshot())
+        sent = time.monotonic()
+        client.release(["nose_gear"])
+        moving = client.wait_for_state(lambda s: s.gears[0].phase == 1, 5, "IN_TRANSIT", after=mark)
+        arrived = client.state_arrivals[client.states.index(moving, mark)]
+        latencies.append((arrived - sent) * 1e3)
+    return sorted(latencies)
+
+
+def _baseline_latencies(lease, log_dir, count: int) -> list[float]:  # noqa: ANN001 - DomainLease, Path
+    """The same measurement against freefall_cli.baseline_node, which answers at once: rclpy's own round trip."""
+    from freefall_rig.client import RigClient
+    from freefall_rig.launching import NodeProcess
+
+    baseline = NodeProcess([sys.executable, "-m", "freefall_cli.baseline_node"], domain_id=lease.domain_id,
+                          log_path=log_dir / "baseline.log").start()
+    client = RigClient(lease.domain_id, name="bench_client")
+    try:
+        client.wait_for_sim(timeout=30)
+        return _release_latencies(client, count)
+    finally:
+        client.close()
+        baseline.stop()
+
+
+def bench_node(repeat: int) -> dict:
+    """freefall_sim at 100 Hz: realtime tick lateness, CPU share, command-to-effect latency (and the same
+    measured against a node that answers at once: rclpy's floor); fast-mode speed."""
     import tempfile
     import time
     from pathlib import Path
@@ -108,21 +144,13 @@ def bench_node(repeat: int) -> dict:
     figures: dict = {"targets": {"lateness_p99_ms": 2.0, "cpu_share_percent": 25.0,
                                  "command_latency_ms": "one tick (10 ms) + 2 ms"}}
     log_dir = Path(tempfile.mkdtemp(prefix="freefall-bench-"))
+    samples = max(repeat, 3) * 8
     print(f"freefall bench node: freefall_sim at 100 Hz (logs in {log_dir})")
     with lease_domain() as lease:
+        floor = _baseline_latencies(lease, log_dir, samples)
         proc, client = _start_sim("realtime", lease, log_dir)
         try:
-            latencies = []
-            rng = random.Random(1)
-            for _ in range(max(repeat, 3) * 8):
-                client.reset()
-                time.sleep(rng.uniform(0.02, 0.03))  # a release arrives at any phase of the tick, not right after one
-                mark = len(client.snapshot())
-                sent = time.monotonic()
-                client.release(["nose_gear"])
-                moving = client.wait_for_state(lambda s: s.gears[0].phase == 1, 5, "IN_TRANSIT", after=mark)
-                arrived = client.state_arrivals[client.states.index(moving, mark)]
-                latencies.append((arrived - sent) * 1e3)
+            latencies = _release_latencies(client, samples)
             client.reset()
             node = psutil.Process(proc.pid)
             cpu_before, wall_before = node.cpu_times(), time.monotonic()
@@ -137,10 +165,10 @@ def bench_node(repeat: int) -> dict:
         finally:
             client.close()
             proc.stop()
-        latencies.sort()
         realtime = {"lateness_median_ms": median_late, "lateness_p99_ms": p99_late, "overruns": overruns,
                     "cpu_share_percent": cpu, "command_latency_median_ms": statistics.median(latencies),
-                    "command_latency_max_ms": latencies[-1], "command_latency_samples": len(latencies)}
+                    "command_latency_max_ms": latencies[-1], "command_latency_samples": len(latencies),
+                    "baseline_round_trip_median_ms": statistics.median(floor), "baseline_round_trip_max_ms": floor[-1]}
         proc, client = _start_sim("fast", lease, log_dir)
         try:
             first = client.latest()
@@ -159,6 +187,9 @@ def bench_node(repeat: int) -> dict:
     print(f"realtime: CPU {cpu:.1f}% of one core during an extension (target < 25%)")
     print(f"realtime: release -> first IN_TRANSIT state: median {realtime['command_latency_median_ms']:.1f} ms, "
           f"max {latencies[-1]:.1f} ms over {len(latencies)} (target < 12 ms)")
+    print(f"baseline: the same through a node that answers at once (rclpy and DDS only): median "
+          f"{statistics.median(floor):.2f} ms, max {floor[-1]:.2f} ms; the sim adds the wait for its next tick "
+          f"(0-10 ms) and the release tick's computation")
     print(f"fast: {simulated:.2f} s simulated in {wall:.2f} s wall = {fast['sim_seconds_per_wall_second']:.1f} "
           "sim s per wall s")
     return figures
