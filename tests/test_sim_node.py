@@ -292,9 +292,9 @@ def test_fuzzed_commands_neither_crash_nor_corrupt_the_node(start_sim):
     client.publish_raw(names.CMD_FAULT, FaultCommand(gear_id="end-of-fuzz"))
     client.publish_raw(names.CMD_FLIGHT_CONDITION, FlightCondition(roll=12345.0, normal_load_factor=1.0))
 
-    def digested() -> bool:
+    def digested() -> bool:  # each marker's own rejection (diagnostics repeat the last one every second)
         seen = " ".join(s.message for d in client.diagnostics for s in d.status)
-        return seen.count("end-of-fuzz") >= 2 and "roll = 12345" in seen
+        return all(f in seen for f in ("gear_ids[0] 'end-of-fuzz'", "gear_id 'end-of-fuzz'", "roll = 12345"))
     client.wait_for(digested, 30, "the end-of-fuzz markers rejected")
     assert proc.is_running()
     state = client.latest()
