@@ -119,13 +119,16 @@ class RigClient:
                        what: str = "state", after: int = 0) -> object:
         """The first recorded RigState (from index ``after``) for which ``predicate`` holds."""
         found: list = []
+        looked = [after]  # states before this index were tried: each poll looks at the new ones only
 
         def look() -> bool:
             with self._lock:
-                for state in self.states[after:]:
-                    if predicate(state):
-                        found.append(state)
-                        return True
+                fresh = self.states[looked[0]:]
+            for state in fresh:
+                if predicate(state):
+                    found.append(state)
+                    return True
+            looked[0] += len(fresh)
             return False
         self.wait_for(look, timeout, what)
         return found[0]
