@@ -103,9 +103,10 @@ def test_bag_opens_with_an_independent_reader_and_holds_every_tick(nodes):
     sim, monitor, client, bag = nodes("fast")
     client.release()
     client.wait_for(lambda: client.reports, 60, "the monitor's report")
-    sim.stop()  # then let the monitor take what is queued: its bag ends where the sim did
-    last = stamp_seconds(client.latest().header.stamp)
-    client.wait_for(lambda: stamp_seconds(client.indications[-1].header.stamp) >= last, 30, "the monitor to catch up")
+    # Stop the sim, then let the monitor take what it has queued: it calls the data stale only once it has gone
+    # stale_timeout without a state to process, so by then its bag holds every state that reached it.
+    sim.stop()
+    client.wait_for(lambda: "GEAR DATA STALE" in client.indications[-1].messages, 60, "the monitor's queue drained")
     monitor.stop()
     files = sorted(bag.glob("*/*.mcap"))
     assert files

@@ -319,7 +319,8 @@ def test_fuzzed_commands_neither_crash_nor_corrupt_the_node(start_sim):
                                     "the nominal flight condition, gears up", after=reset_mark)
     mark = client.snapshot().index(nominal) + 1
     client.release()
-    client.wait_for_state(all_locked, 60, "all gears down-locked", after=mark)
-    measured = extension_times(client.snapshot()[mark:])
+    # the sim's own solver-located locks (a client that falls behind a fast sim may lose states, so the
+    # stream's tick stamps are not used here); the rig idled before the release, its seals leaking a little
+    locked = client.wait_for_state(all_locked, 60, "all gears down-locked", after=mark)
     for gear_id, expected in offline().items():
-        assert 0.0 <= measured[gear_id] - expected <= TICK + 1e-9
+        assert gear(locked, gear_id).extension_time == pytest.approx(expected, rel=1e-4)
