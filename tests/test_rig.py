@@ -32,7 +32,8 @@ def test_fast_mode_holds_within_its_lead_of_a_stalled_monitor_then_runs_free(rig
     lead = 0.5  # s of sim time
     rig = rig_factory("fast", sim_params={"fast_max_lead": lead})
     # Until the sim has heard the monitor it runs free; its diagnostics show when it first waited for it.
-    rig.client.wait_for(lambda: waited_for_monitor(rig) > 0, 10.0, "the sim waiting for the monitor")
+    rig.client.wait_for(lambda: (rig.client.diagnostic_value("waited_for_monitor_s") or 0.0) > 0, 10.0,
+                        "the sim waiting for the monitor")
     monitor = rig._nodes[0]
     os.kill(monitor.pid, signal.SIGSTOP)
     try:
@@ -44,13 +45,3 @@ def test_fast_mode_holds_within_its_lead_of_a_stalled_monitor_then_runs_free(rig
     finally:
         os.kill(monitor.pid, signal.SIGCONT)
     rig.wait_sim_time(rig.sim_now() + 1.0)  # the monitor catches up, the sim keeps pace with it again
-
-
-def waited_for_monitor(rig) -> float:
-    """The sim's last ``waited_for_monitor_s`` diagnostic (s of wall time), 0 before there is one."""
-    for array in reversed(list(rig.client.diagnostics)):
-        for status in array.status:
-            for kv in status.values:
-                if kv.key == "waited_for_monitor_s":
-                    return float(kv.value)
-    return 0.0

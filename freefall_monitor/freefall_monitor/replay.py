@@ -54,8 +54,9 @@ def replay(path: Path, limits: dict[str, GearLimits] | None = None, disagree_tim
     for topic, _, msg in read_messages(path, topics):
         if topic == names.CMD_RELEASE:
             if last_state is not None:
-                judge.command_release(release_time_of(msg, last_state), list(msg.gear_ids))
-                indicator.command_release(release_time_of(msg, last_state), list(msg.gear_ids))
+                pulled = release_time_of(msg, last_state)
+                judge.command_release(pulled, list(msg.gear_ids))
+                indicator.command_release(pulled, list(msg.gear_ids))
         elif topic == names.REPORT:
             result.recorded_reports.append(msg)
         elif topic == names.LOCK_EVENTS:

@@ -149,10 +149,16 @@ class RigClient:
         with self._lock:
             return list(self.states)
 
-    def recent_states(self, count: int) -> tuple[list, list[float]]:
-        """The last ``count`` RigStates received and their arrival times (time.monotonic(), s)."""
+    def diagnostic_value(self, key: str) -> float | None:
+        """The newest value of ``key`` in any /diagnostics status received (None before there is one)."""
         with self._lock:
-            return self.states[-count:], self.state_arrivals[-count:]
+            arrays = list(self.diagnostics)
+        for array in reversed(arrays):
+            for status in array.status:
+                for kv in status.values:
+                    if kv.key == key:
+                        return float(kv.value)
+        return None
 
     # ----- commands ---------------------------------------------------------------------------------
     def release(self, gear_ids: Sequence[str] = (), at: float | None = None) -> None:

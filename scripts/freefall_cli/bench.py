@@ -85,15 +85,6 @@ def _start_sim(mode: str, lease, log_dir) -> tuple:  # noqa: ANN001 - DomainLeas
     return proc, client
 
 
-def _diagnostic(client, key: str) -> float | None:  # noqa: ANN001 - RigClient
-    for array in reversed(client.diagnostics):
-        for status in array.status:
-            for kv in status.values:
-                if kv.key == key:
-                    return float(kv.value)
-    return None
-
-
 def _release_latencies(client, count: int) -> list[float]:  # noqa: ANN001 - RigClient
     """Sorted ms from each release's publish to the client's receipt of the first state showing the nose gear
     IN_TRANSIT, over ``count`` releases, each after a reset."""
@@ -158,10 +149,11 @@ def bench_node(repeat: int) -> dict:
             client.wait_for_state(lambda s: all(g.phase == 2 for g in s.gears), 30, "all gears down-locked")
             cpu_after, wall = node.cpu_times(), time.monotonic() - wall_before
             cpu = (cpu_after.user + cpu_after.system - cpu_before.user - cpu_before.system) / wall * 100
-            client.wait_for(lambda: _diagnostic(client, "lateness_p99_ms") is not None, 5, "timing diagnostics")
+            client.wait_for(lambda: client.diagnostic_value("lateness_p99_ms") is not None, 5, "timing diagnostics")
             time.sleep(1.2)  # the next diagnostics cover the whole extension's ticks
-            median_late, p99_late = _diagnostic(client, "lateness_median_ms"), _diagnostic(client, "lateness_p99_ms")
-            overruns = _diagnostic(client, "overruns")
+            median_late = client.diagnostic_value("lateness_median_ms")
+            p99_late = client.diagnostic_value("lateness_p99_ms")
+            overruns = client.diagnostic_value("overruns")
         finally:
             client.close()
             proc.stop()

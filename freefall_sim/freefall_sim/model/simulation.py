@@ -2,9 +2,10 @@
 
 :class:`Simulation` wraps one solver that steps on its own error control with no end time: by default the
 compiled Radau IIA of :mod:`freefall_sim.model.radau` (the chamber pressures are stiff), or one of scipy's
-``OdeSolver`` classes on the same compiled right-hand side (for comparisons). :meth:`Simulation.advance_to` only *reads* the solution at
-the requested time from the solver's dense output, so where a caller stops (every 10 ms tick of the ROS node,
-or once at the end offline) never changes the steps taken: results are independent of chunk size. An input
+``OdeSolver`` classes on the same compiled right-hand side (for comparisons). :meth:`Simulation.advance_to`
+only *reads* the solution at the requested time from the solver's dense output, so where a caller stops (every
+10 ms tick of the ROS node, or once at the end offline) never changes the steps taken: results are independent
+of chunk size. An input
 (release, flight condition, fault, temperature) restarts the solver at the instant it is applied, which is
 the same instant for every caller that applies it at the same time.
 
@@ -22,9 +23,8 @@ import numpy as np
 from scipy.integrate import BDF, LSODA, RK45, Radau
 from scipy.optimize import brentq
 
-from freefall_sim.model.radau import RadauSolver, column_groups, grouped_jacobian
-
 from freefall_sim.model.flight import FlightCondition
+from freefall_sim.model.radau import RadauSolver, column_groups, grouped_jacobian
 from freefall_sim.model.system import (
     ANGLE,
     EXT,
