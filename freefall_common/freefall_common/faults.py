@@ -89,7 +89,7 @@ FAULTS: tuple[Fault, ...] = (
         4,
         "FRICTION_INCREASE",
         Target.GEAR,
-        "the gear's viscous friction multiplied (dragging bearing, door linkage)",
+        "the gear's friction (viscous and Coulomb) multiplied (dragging bearing, door linkage)",
         "friction_multiplier",
         Magnitude("friction multiplier", 1.0, 100.0),
     ),

@@ -249,9 +249,9 @@ def test_actuator_geometry_near_toggle_is_refused_naming_the_keys():
 
 # ----- gear body and drag -----------------------------------------------------------------------------
 def test_weight_torque_integrates_to_the_potential_drop_and_mirrors_under_roll():
-    left = GearBody("left_main_gear", Swing.LATERAL, 1, 600.0, 1.3, 1200.0, 2.0, 0.0, 0.0, 1.4)
-    right = GearBody("right_main_gear", Swing.LATERAL, -1, 600.0, 1.3, 1200.0, 2.0, 0.0, 0.0, 1.4)
-    nose = GearBody("nose_gear", Swing.LONGITUDINAL, 0, 220.0, 0.9, 220.0, 1.4, 0.0, 0.0, 1.4)
+    left = GearBody("left_main_gear", Swing.LATERAL, 1, 600.0, 1.3, 1200.0, 2.0, 0.0, 0.0, 0.0, 1.4)
+    right = GearBody("right_main_gear", Swing.LATERAL, -1, 600.0, 1.3, 1200.0, 2.0, 0.0, 0.0, 0.0, 1.4)
+    nose = GearBody("nose_gear", Swing.LONGITUDINAL, 0, 220.0, 0.9, 220.0, 1.4, 0.0, 0.0, 0.0, 1.4)
     for body in (left, nose):
         work, _ = quad(lambda a, body=body: body.weight_torque(a, 9.80665, 1.3, 0.2, 0.07), 0.0, 1.4)
         assert body.potential_drop(1.4, 9.80665, 1.3, 0.2, 0.07) == pytest.approx(work, rel=1e-10)

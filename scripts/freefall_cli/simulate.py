@@ -91,6 +91,12 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         help="solver: Radau, the model's compiled Radau IIA (default), or one of scipy's",
     )
     o.add_argument("--json", action="store_true", help="print one JSON object (the contract's shape)")
+    o.add_argument(
+        "--budget",
+        action="store_true",
+        help="add each gear's energy budget: where the fall's energy went, element by element (J); JSON key "
+        "energy_budget",
+    )
     o.add_argument("--csv", metavar="FILE", help="write the time series (SI units) to FILE")
     o.add_argument("--plot", metavar="DIR", help="write PNG plots (angles, velocities, energies, pressures, flows)")
     o.add_argument(
@@ -153,6 +159,10 @@ def run(args: argparse.Namespace) -> int:
             "solver_steps": result.solver_steps,
         },
     }
+    if args.budget:
+        from freefall_sim.model.budget import energy_budget
+
+        document["energy_budget"] = energy_budget(params, flight, gear_ids=gear_ids, max_time=args.max_time)
     if args.csv:
         _write_csv(csv_file, result.series)
     plots = []
@@ -209,5 +219,22 @@ def _print_report(document: dict) -> None:
             f"{gear['peak_angular_velocity']:>15.3f} {gear['peak_pressure'] / 1e5:>13.2f} "
             f"{audit['residual_fraction'] * 100:>7.3f}%"
         )
+    if "energy_budget" in document:
+        _print_budget(document["energy_budget"])
     run = document["run"]
     print(f"{run['simulated_time']:.2f} s simulated in {run['wall_time']:.2f} s wall ({run['solver_steps']} steps)")
+
+
+def _print_budget(budgets: dict[str, dict[str, float]]) -> None:
+    """Energy budget table: one row per term (J), one column per gear."""
+    from freefall_sim.model.budget import HYDRAULIC_TERMS, MECHANICAL_TERMS
+
+    gear_ids = list(budgets)
+    print("energy budget (J), release to lock")
+    print(f"{'':<22}" + "".join(f"{g:>16}" for g in gear_ids))
+    rows = [*MECHANICAL_TERMS, "kinetic_energy", "braking work went to:", *HYDRAULIC_TERMS, "quadrature_residual"]
+    for row in rows:
+        if row not in budgets[gear_ids[0]]:
+            print(f"  {row}")
+            continue
+        print(f"{row:<22}" + "".join(f"{budgets[g][row]:>16.2f}" for g in gear_ids))

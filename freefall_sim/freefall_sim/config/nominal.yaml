@@ -31,6 +31,7 @@ fluid:
   density_temperature_slope: {value: -0.63, unit: kg/(m^3 K), range: [-2.0, 0.0], source: "[SRC] as above"}
   bulk_modulus: {value: 1.79e9, unit: Pa, range: [5.0e8, 3.0e9], source: "[SRC] MIL-PRF-5606 isentropic tangent bulk modulus ~1.79 GPa"}
   cavitation_pressure: {value: 2000.0, unit: Pa, range: [0.0, 50000.0], source: "[EST] vapour/air-release floor of a volume drained below ambient: a few kPa abs"}
+  pressure_floor: {value: cavitation, choices: [cavitation, none], source: "[EST] cavitation: no pressure falls below cavitation_pressure (a drained volume fills with vapour and air); none: the paper's Eqs 15-16 taken literally, pressure linear in the stored volume and free to go below zero (shows what the floor changes)"}
 
 reservoir:
   pressure: {value: 4.5e5, unit: Pa, range: [5.0e4, 2.0e6], source: "[SRC] regulated reservoir pressurisation ~4.5 bar abs (A330 class)"}
@@ -42,6 +43,8 @@ tubing:
 free_fall_valve:
   port_diameter: {value: 6.0e-3, unit: m, range: [1.0e-3, 20.0e-3], source: "[EST] spool port of a 1/2 in line valve; sharp-edged Cd 0.6 (paper)"}
   internal_volume: {value: 5.0e-5, unit: m^3, range: [1.0e-6, 1.0e-3], source: "[EST] valve body and return manifold galleries, 50 cm^3"}
+  check_cracking_pressure: {value: 0.2e5, unit: Pa, range: [0.0, 5.0e6], source: "[EST] 0.2 bar, a poppet check valve's cracking pressure (restrictor check valves and refill valves)"}
+  check_full_open_pressure: {value: 1.0e5, unit: Pa, range: [1.0, 1.0e7], source: "[EST] 1 bar: fully open a little above cracking"}
 
 return_line:
   length: {value: 3.0, unit: m, range: [0.1, 30.0], source: "[EST] free-fall valve (main-gear bay) to the reservoir"}
@@ -54,6 +57,7 @@ nose_gear:
   moment_of_inertia: {value: 220.0, unit: kg m^2, range: [1.0, 20000.0], source: "[EST] about the pivot (m a^2 = 178 plus distribution)"}
   length: {value: 1.4, unit: m, range: [0.2, 6.0], source: "[EST] pivot to wheel axle"}
   viscous_friction: {value: 60.0, unit: N m s/rad, range: [0.0, 1.0e5], source: "[EST] bearings, door linkage: ~1% of the weight torque at 0.3 rad/s"}
+  coulomb_friction: {value: 0.0, unit: N m, range: [0.0, 5000.0], source: "[EST] dry friction of bearings, seals and door linkage (smooth sign, full above ~0.6 deg/s); 0: lumped into the viscous term"}
   lock_spring_torque: {value: 0.0, unit: N m, range: [0.0, 5000.0], source: "[EST] the nose gear's lock is driven home by weight at +4 deg pitch and by drag; its lock springs are not modelled"}
   lock_spring_engage_angle: {value: 1.4835, unit: rad, range: [1.0, 1.55], source: "[EST] 85 deg (unused while the torque is 0)"}
   actuator_bore: {value: 88.6e-3, unit: m, range: [10.0e-3, 300.0e-3], source: "[CAL] sized with both restrictors at the paper's initial 3.2 mm so the nominal extension takes 6.86 s (docs/model.md, calibration)"}
@@ -75,9 +79,18 @@ nose_gear:
   restrictor_extend_diameter: {value: 3.2e-3, unit: m, range: [0.3e-3, 20.0e-3], source: "[EST] restrictor 1, the paper's initial design (Table 1)"}
   restrictor_extend_discharge: {value: sharp_edged, choices: [sharp_edged, length_dependent], source: "[EST] thin-plate restrictor: Cd 0.6 (paper)"}
   restrictor_extend_length: {value: 1.0e-3, unit: m, range: [1.0e-4, 0.1], source: "[EST] used only if length_dependent"}
+  restrictor_extend_topology: {value: series, choices: [series, bypass, one_way, snubber], source: "[EST] the restrictor alone carries the line flow (the paper's circuit); bypass: a fixed orifice in parallel; one_way: a check valve in parallel; snubber: the main port in parallel, covered near the lock (docs/model.md, valves)"}
+  restrictor_extend_parallel_diameter: {value: 5.0e-3, unit: m, range: [0.1e-3, 20.0e-3], source: "[EST] bypass orifice, check-valve seat or snubber port (unused with series)"}
+  restrictor_extend_free_direction: {value: into_actuator, choices: [into_actuator, out_of_actuator], source: "[EST] one_way only: the direction its check valve passes freely"}
+  restrictor_extend_snubber_angle: {value: 1.3963, unit: rad, range: [0.0, 1.55], source: "[EST] snubber only: 80 deg, where the spear starts covering the main port (closed 3 deg later)"}
   restrictor_retract_diameter: {value: 3.2e-3, unit: m, range: [0.3e-3, 20.0e-3], source: "[SRC] restrictor 2, the paper's initial design (Table 1)"}
   restrictor_retract_discharge: {value: length_dependent, choices: [sharp_edged, length_dependent], source: "[EST] drilled plug restrictor: Cd from Eqs 12-14"}
   restrictor_retract_length: {value: 6.0e-3, unit: m, range: [1.0e-4, 0.1], source: "[EST] plug length"}
+  restrictor_retract_topology: {value: series, choices: [series, bypass, one_way, snubber], source: "[EST] the restrictor alone carries the line flow (the paper's circuit); bypass: a fixed orifice in parallel; one_way: a check valve in parallel; snubber: the main port in parallel, covered near the lock (docs/model.md, valves)"}
+  restrictor_retract_parallel_diameter: {value: 5.0e-3, unit: m, range: [0.1e-3, 20.0e-3], source: "[EST] bypass orifice, check-valve seat or snubber port (unused with series)"}
+  restrictor_retract_free_direction: {value: into_actuator, choices: [into_actuator, out_of_actuator], source: "[EST] one_way only: the direction its check valve passes freely"}
+  restrictor_retract_snubber_angle: {value: 1.3963, unit: rad, range: [0.0, 1.55], source: "[EST] snubber only: 80 deg, where the spear starts covering the main port (closed 3 deg later)"}
+  refill_valve_diameter: {value: 0.0, unit: m, range: [0.0, 20.0e-3], source: "[EST] check valve from the return manifold into the extend chamber (anti-cavitation); 0: none, the paper's circuit"}
   drag_wheel_count: {value: 2.0, unit: "1", range: [1.0, 4.0], integer: true, source: "[SRC] twin nose wheels"}
   drag_wheel_diameter: {value: 0.61, unit: m, range: [0.1, 2.0], source: "[SRC] 24x7.7-10 nose tyre"}
   drag_wheel_width: {value: 0.196, unit: m, range: [0.02, 1.0], source: "[SRC] as above"}
@@ -98,6 +111,7 @@ left_main_gear: &main_gear
   moment_of_inertia: {value: 1200.0, unit: kg m^2, range: [1.0, 20000.0], source: "[EST] about the pivot (m a^2 = 1014 plus distribution)"}
   length: {value: 2.0, unit: m, range: [0.2, 6.0], source: "[EST] pivot to wheel axle"}
   viscous_friction: {value: 200.0, unit: N m s/rad, range: [0.0, 1.0e5], source: "[EST] bearings, side-brace and door linkage"}
+  coulomb_friction: {value: 0.0, unit: N m, range: [0.0, 5000.0], source: "[EST] dry friction of bearings, seals and door linkage (smooth sign, full above ~0.6 deg/s); 0: lumped into the viscous term"}
   lock_spring_torque: {value: 1000.0, unit: N m, range: [0.0, 5000.0], source: "[EST] side-stay lock springs pulling the lock links over centre, as gear torque (not in the paper): ~160 J over the last 9 deg carry the upper wing's gear through its uphill last degrees up to ~6 deg of roll"}
   lock_spring_engage_angle: {value: 1.3963, unit: rad, range: [1.0, 1.55], source: "[EST] 80 deg: the lock links reach the springs' effective range"}
   actuator_bore: {value: 102.3e-3, unit: m, range: [10.0e-3, 300.0e-3], source: "[CAL] sized with restrictor 2 at 3.2 mm so the nominal extension takes 8.65 s (docs/model.md, calibration)"}
@@ -119,8 +133,17 @@ left_main_gear: &main_gear
   restrictor_extend_diameter: {value: 6.0e-3, unit: m, range: [0.3e-3, 20.0e-3], source: "[EST] restrictor 1, large enough that the reservoir refills the extend chamber without cavitation in a nominal extension (3.2 mm starves it: P_R cannot push 8 l/min through it)"}
   restrictor_extend_discharge: {value: sharp_edged, choices: [sharp_edged, length_dependent], source: "[EST] thin-plate restrictor"}
   restrictor_extend_length: {value: 1.0e-3, unit: m, range: [1.0e-4, 0.1], source: "[EST] used only if length_dependent"}
+  restrictor_extend_topology: {value: series, choices: [series, bypass, one_way, snubber], source: "[EST] the restrictor alone carries the line flow (the paper's circuit); bypass: a fixed orifice in parallel; one_way: a check valve in parallel; snubber: the main port in parallel, covered near the lock (docs/model.md, valves)"}
+  restrictor_extend_parallel_diameter: {value: 5.0e-3, unit: m, range: [0.1e-3, 20.0e-3], source: "[EST] bypass orifice, check-valve seat or snubber port (unused with series)"}
+  restrictor_extend_free_direction: {value: into_actuator, choices: [into_actuator, out_of_actuator], source: "[EST] one_way only: the direction its check valve passes freely"}
+  restrictor_extend_snubber_angle: {value: 1.3963, unit: rad, range: [0.0, 1.55], source: "[EST] snubber only: 80 deg, where the spear starts covering the main port (closed 3 deg later)"}
   restrictor_retract_diameter: {value: 3.2e-3, unit: m, range: [0.3e-3, 20.0e-3], source: "[EST] restrictor 2, the extension damper, as the nose gear's initial design"}
   restrictor_retract_discharge: {value: length_dependent, choices: [sharp_edged, length_dependent], source: "[EST] drilled plug restrictor"}
   restrictor_retract_length: {value: 6.0e-3, unit: m, range: [1.0e-4, 0.1], source: "[EST] plug length"}
+  restrictor_retract_topology: {value: series, choices: [series, bypass, one_way, snubber], source: "[EST] the restrictor alone carries the line flow (the paper's circuit); bypass: a fixed orifice in parallel; one_way: a check valve in parallel; snubber: the main port in parallel, covered near the lock (docs/model.md, valves)"}
+  restrictor_retract_parallel_diameter: {value: 5.0e-3, unit: m, range: [0.1e-3, 20.0e-3], source: "[EST] bypass orifice, check-valve seat or snubber port (unused with series)"}
+  restrictor_retract_free_direction: {value: into_actuator, choices: [into_actuator, out_of_actuator], source: "[EST] one_way only: the direction its check valve passes freely"}
+  restrictor_retract_snubber_angle: {value: 1.3963, unit: rad, range: [0.0, 1.55], source: "[EST] snubber only: 80 deg, where the spear starts covering the main port (closed 3 deg later)"}
+  refill_valve_diameter: {value: 0.0, unit: m, range: [0.0, 20.0e-3], source: "[EST] check valve from the return manifold into the extend chamber (anti-cavitation); 0: none, the paper's circuit"}
 
 right_main_gear: *main_gear

@@ -1,4 +1,4 @@
-"""Landing-gear rigid-body dynamics: weight torque (Eqs 17-18), viscous friction (Eqs 19-20), Newton (29-30).
+"""Landing-gear rigid-body dynamics: weight torque (Eqs 17-18), friction (Eqs 19-20, plus Coulomb), Newton (29-30).
 
 Angle convention (contract): alpha = 0 retracted (up-locked), pi/2 extended; the down-lock engages at 89 deg
 and then holds the gear at pi/2 with zero velocity (paper, Section 3).
@@ -26,6 +26,9 @@ from freefall_sim.model.jit import kernel
 from freefall_sim.model.smooth import smoothstep
 
 LOCK_SPRING_BLEND = math.radians(1.0)  # rad, half-width of the lock spring's engagement
+# rad/s: Coulomb friction is T_c tanh(omega / COULOMB_SMOOTHING), a smooth sign (full within ~0.6 deg/s); a
+# sharper one only stiffens the ODE at the release, where the weight torque is far above T_c anyway.
+COULOMB_SMOOTHING = 0.01
 # A gear body's constants, in the order the gear_* kernels read them from its block.
 BODY_CONSTANTS = (
     "lateral",
@@ -34,11 +37,12 @@ BODY_CONSTANTS = (
     "cg_distance",
     "moment_of_inertia",
     "viscous_friction",
+    "coulomb_friction",
     "lock_spring_torque",
     "lock_spring_engage_angle",
 )
 BODY_SIZE = len(BODY_CONSTANTS)
-(_LATERAL, _SIDE, _MASS, _CG, BODY_INERTIA, BODY_FRICTION, _SPRING_TORQUE, _SPRING_ANGLE) = range(BODY_SIZE)
+(_LATERAL, _SIDE, _MASS, _CG, BODY_INERTIA, _VISCOUS, _COULOMB, _SPRING_TORQUE, _SPRING_ANGLE) = range(BODY_SIZE)
 
 
 @kernel
@@ -50,6 +54,13 @@ def gear_weight_torque(
     if c[o + _LATERAL] == 0.0:
         return weight_moment * math.cos(roll) * math.cos(alpha - pitch)
     return weight_moment * math.cos(pitch) * math.cos(alpha + c[o + _SIDE] * roll)
+
+
+@kernel
+def gear_friction(omega: float, multiplier: float, c: np.ndarray, o: int) -> float:
+    """Friction torque (N m) opposing ``omega`` (rad/s): viscous B omega (Eqs 19-20) plus Coulomb T_c (bearings,
+    door linkage), both times ``multiplier`` (a friction fault)."""
+    return multiplier * (c[o + _VISCOUS] * omega + c[o + _COULOMB] * math.tanh(omega / COULOMB_SMOOTHING))
 
 
 @kernel
@@ -71,6 +82,7 @@ class GearBody:
     moment_of_inertia: float  # kg m^2 about the pivot
     length: float  # m, pivot to wheel axle ("l")
     viscous_friction: float  # N m s/rad ("B"), bearings and mechanism
+    coulomb_friction: float  # N m, dry friction of bearings, seals and the door linkage
     lock_spring_torque: float  # N m, down-lock spring's pull on the gear once engaged
     lock_spring_engage_angle: float  # rad, where the lock links start to pull (engagement spread over +/-1 deg)
 
@@ -109,6 +121,10 @@ class GearBody:
             return weight_moment * math.cos(roll) * (math.sin(alpha - pitch) + math.sin(pitch))
         phase = self.side * roll
         return weight_moment * math.cos(pitch) * (math.sin(alpha + phase) - math.sin(phase))
+
+    def friction(self, omega: float, multiplier: float = 1.0) -> float:
+        """Friction torque (N m) opposing ``omega`` (rad/s), viscous plus Coulomb."""
+        return gear_friction(omega, multiplier, self.constants, 0)
 
     def lock_spring(self, alpha: float) -> float:
         """Extending torque (N m) of the down-lock springs: they pull the lock links over centre in the last

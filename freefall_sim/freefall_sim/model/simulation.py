@@ -267,6 +267,10 @@ class Simulation:
         constants = self._packed()
         return [self.system.gear_outputs(self.y, i, constants) for i in range(len(GEAR_IDS))]
 
+    def constants(self) -> np.ndarray:
+        """The constants array (FreefallSystem.pack) of the inputs and phases in force: rig_rhs's ``c``."""
+        return self._packed()
+
     def _packed(self) -> np.ndarray:
         if self._constants is None:
             self._constants = self.system.pack()

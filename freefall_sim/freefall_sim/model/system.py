@@ -40,18 +40,26 @@ from freefall_sim.model.aero import DRAG_SIZE, NoseGearDrag, nose_drag_torque
 from freefall_sim.model.atmosphere import isa
 from freefall_sim.model.fluid import Fluid, FluidState, effective_bulk_modulus, wall_bulk_modulus
 from freefall_sim.model.gear import (
-    BODY_FRICTION,
     BODY_INERTIA,
     BODY_SIZE,
     GearBody,
+    gear_friction,
     gear_lock_spring,
     gear_weight_torque,
 )
-from freefall_sim.model.hydraulics import LINE_SIZE, Line, Storage, line_flow_rate_of_change, storage_pressure
+from freefall_sim.model.hydraulics import (
+    CAVITATION_KNEE,
+    LINE_SIZE,
+    Line,
+    Storage,
+    line_flow_rate_of_change,
+    storage_pressure,
+)
 from freefall_sim.model.jit import kernel
 from freefall_sim.model.orifice import Orifice
 from freefall_sim.model.params import ParameterError, ParameterSet
 from freefall_sim.model.tube import TUBE_SIZE, Tube, tube_friction_and_inertance
+from freefall_sim.model.valves import REFILL_SIZE, RefillValve, Restriction, refill_flow
 
 GEAR_STATES = (
     "angle",
@@ -94,10 +102,11 @@ N_GEARS = len(GEAR_IDS)
     C_MANIFOLD_BULK_MODULUS,
     C_CAVITATION_PRESSURE,
     C_MANIFOLD_VOLUME,
+    C_PRESSURE_KNEE,
     C_HYDRAULICS,
     C_AERO,
     C_RETURN_TUBE,
-) = range(14)
+) = range(15)
 C_GEARS = C_RETURN_TUBE + TUBE_SIZE  # first gear block
 (G_PHASE, G_LOCKED_STROKE, G_FRICTION_MULTIPLIER, G_LEAKAGE_MULTIPLIER, G_HAS_DRAG, G_CHAMBER_BULK_MODULUS, G_BODY) = (
     range(7)
@@ -105,7 +114,8 @@ C_GEARS = C_RETURN_TUBE + TUBE_SIZE  # first gear block
 G_ACTUATOR = G_BODY + BODY_SIZE
 G_EXTEND_LINE = G_ACTUATOR + ACTUATOR_SIZE
 G_RETRACT_LINE = G_EXTEND_LINE + LINE_SIZE
-G_DRAG = G_RETRACT_LINE + LINE_SIZE
+G_REFILL = G_RETRACT_LINE + LINE_SIZE
+G_DRAG = G_REFILL + REFILL_SIZE
 GEAR_BLOCK = G_DRAG + DRAG_SIZE
 CONSTANTS_SIZE = C_GEARS + GEAR_BLOCK * len(GEAR_IDS)
 
@@ -132,12 +142,13 @@ class GearFaults:
 
 @dataclass
 class GearModel:
-    """One gear with its actuator, lines and (nose only) drag."""
+    """One gear with its actuator, lines, refill valve and (nose only) drag."""
 
     body: GearBody
     actuator: Actuator
     extend_line: Line
     retract_line: Line
+    refill: RefillValve  # manifold -> extend chamber (diameter 0: none)
     drag: NoseGearDrag | None  # the gear's parameters give a drag build-up (the nose gear's)
     chamber_storage: Storage = field(init=False)
     phase: Phase = Phase.UPLOCKED
@@ -165,10 +176,20 @@ class GearOutputs:
     downlock_sensor: bool
 
 
-def _orifice(params: ParameterSet, prefix: str, which: str) -> Orifice:
-    kind = params.value(f"{prefix}.restrictor_{which}_discharge")
-    length = params.number(f"{prefix}.restrictor_{which}_length") if kind == "length_dependent" else 0.0
-    return Orifice(params.number(f"{prefix}.restrictor_{which}_diameter"), length)
+def _restriction(params: ParameterSet, prefix: str, which: str) -> Restriction:
+    """The restrictor of a gear's ``which`` (extend/retract) line and its parallel path."""
+    key = f"{prefix}.restrictor_{which}"
+    kind = params.value(f"{key}_discharge")
+    length = params.number(f"{key}_length") if kind == "length_dependent" else 0.0
+    return Restriction(
+        Orifice(params.number(f"{key}_diameter"), length),
+        topology=str(params.value(f"{key}_topology")),
+        parallel=Orifice(params.number(f"{key}_parallel_diameter")),
+        free_direction=str(params.value(f"{key}_free_direction")),
+        snubber_angle=params.number(f"{key}_snubber_angle"),
+        cracking_pressure=params.number("free_fall_valve.check_cracking_pressure"),
+        full_open_pressure=params.number("free_fall_valve.check_full_open_pressure"),
+    )
 
 
 def _tube(params: ParameterSet, prefix: str) -> Tube:
@@ -195,6 +216,7 @@ def build_gear(params: ParameterSet, gear_id: str) -> GearModel:
         p["moment_of_inertia"],
         p["length"],
         p["viscous_friction"],
+        p["coulomb_friction"],
         p["lock_spring_torque"],
         p["lock_spring_engage_angle"],
     )
@@ -218,9 +240,16 @@ def build_gear(params: ParameterSet, gear_id: str) -> GearModel:
     )
     port = params.number("free_fall_valve.port_diameter")
     lines = [
-        Line(_orifice(params, gear_id, which), _tube(params, f"{gear_id}.{which}_line_"), Orifice(port))
+        Line(_restriction(params, gear_id, which), _tube(params, f"{gear_id}.{which}_line_"), Orifice(port))
         for which in ("extend", "retract")
     ]
+    cracking, full_open = (params.number(f"free_fall_valve.check_{k}_pressure") for k in ("cracking", "full_open"))
+    if not cracking < full_open:
+        raise ParameterError(
+            f"free_fall_valve.check_cracking_pressure ({cracking:g} Pa) must be below "
+            f"free_fall_valve.check_full_open_pressure ({full_open:g} Pa)"
+        )
+    refill = RefillValve(p["refill_valve_diameter"], cracking, full_open)
     drag = None
     if "drag_wheel_count" in p:
         a1, a2 = p["drag_exposure_start_angle"], p["drag_wheels_out_angle"]
@@ -244,7 +273,7 @@ def build_gear(params: ParameterSet, gear_id: str) -> GearModel:
             a1,
             a2,
         )
-    return GearModel(body, actuator, lines[0], lines[1], drag)
+    return GearModel(body, actuator, lines[0], lines[1], refill, drag)
 
 
 def cross_check(params: ParameterSet) -> None:
@@ -275,6 +304,7 @@ class FreefallSystem:
             params.number("fluid.bulk_modulus"),
             params.number("fluid.cavitation_pressure"),
         )
+        self.pressure_knee = CAVITATION_KNEE if params.value("fluid.pressure_floor") == "cavitation" else 0.0
         self.nominal_reservoir_pressure = params.number("reservoir.pressure")
         self.reservoir_pressure_fraction = 1.0  # of the pressurisation above ambient (fault)
         self.gears = [build_gear(params, gear_id) for gear_id in GEAR_IDS]
@@ -290,8 +320,9 @@ class FreefallSystem:
         fluid = self.fluid
         for gear in self.gears:
             for line in (gear.extend_line, gear.retract_line):
-                line.restrictor.area_fraction = gear.faults.restrictor_area_fraction
+                line.restriction.restrictor.area_fraction = gear.faults.restrictor_area_fraction
                 line.bind(fluid)
+            gear.refill.bind(fluid)
             act = gear.actuator
             gear.chamber_storage = Storage(
                 effective_bulk_modulus(
@@ -304,6 +335,7 @@ class FreefallSystem:
                     ),
                 ),
                 fluid.cavitation_pressure,
+                self.pressure_knee,
             )
         self.return_line.bind(fluid)
         # The manifold lumps the valve body (liquid bulk modulus: a thick casting), the return line and every
@@ -313,7 +345,9 @@ class FreefallSystem:
         ]
         self.manifold_volume = self.manifold_volume_extra + sum(tube.volume for tube in tubes)
         compliance = self.manifold_volume_extra / fluid.bulk_modulus + sum(tube.compliance for tube in tubes)
-        self.manifold_storage = Storage(self.manifold_volume / compliance, fluid.cavitation_pressure)
+        self.manifold_storage = Storage(
+            self.manifold_volume / compliance, fluid.cavitation_pressure, self.pressure_knee
+        )
 
     def set_flight_condition(self, flight: FlightCondition) -> None:
         """Flight condition in force from now on."""
@@ -368,6 +402,7 @@ class FreefallSystem:
             self.manifold_storage.bulk_modulus,
             self.fluid.cavitation_pressure,
             self.manifold_volume,
+            self.pressure_knee,
             self.hydraulics,
             self.aero,
         )
@@ -385,7 +420,8 @@ class FreefallSystem:
             c[g + G_BODY : g + G_ACTUATOR] = gear.body.constants
             c[g + G_ACTUATOR : g + G_EXTEND_LINE] = gear.actuator.constants
             c[g + G_EXTEND_LINE : g + G_RETRACT_LINE] = gear.extend_line.constants
-            c[g + G_RETRACT_LINE : g + G_DRAG] = gear.retract_line.constants
+            c[g + G_RETRACT_LINE : g + G_REFILL] = gear.retract_line.constants
+            c[g + G_REFILL : g + G_DRAG] = gear.refill.constants
             if gear.drag is not None:
                 c[g + G_DRAG : g + GEAR_BLOCK] = gear.drag.constants
         return c
@@ -453,12 +489,12 @@ def gear_hydraulic_state(y: np.ndarray, c: np.ndarray, index: int) -> tuple[floa
     else:
         stroke, ds_dalpha = actuator_stroke_and_rate(y[index * GEAR_SIZE + ANGLE], c, g + G_ACTUATOR)
     v_ext, v_ret = actuator_chamber_volumes(stroke, c, g + G_ACTUATOR)
-    bulk, floor = c[g + G_CHAMBER_BULK_MODULUS], c[C_CAVITATION_PRESSURE]
+    bulk, floor, knee = c[g + G_CHAMBER_BULK_MODULUS], c[C_CAVITATION_PRESSURE], c[C_PRESSURE_KNEE]
     return (
         stroke,
         ds_dalpha,
-        storage_pressure(y[index * GEAR_SIZE + EXT], v_ext, bulk, floor),
-        storage_pressure(y[index * GEAR_SIZE + RET], v_ret, bulk, floor),
+        storage_pressure(y[index * GEAR_SIZE + EXT], v_ext, bulk, floor, knee),
+        storage_pressure(y[index * GEAR_SIZE + RET], v_ret, bulk, floor, knee),
     )
 
 
@@ -480,7 +516,7 @@ def rig_rhs(t: float, y: np.ndarray, c: np.ndarray) -> np.ndarray:
     dy = np.zeros(STATE_SIZE)
     hydraulics = c[C_HYDRAULICS] != 0.0
     p_manifold = storage_pressure(
-        y[MANIFOLD], c[C_MANIFOLD_VOLUME], c[C_MANIFOLD_BULK_MODULUS], c[C_CAVITATION_PRESSURE]
+        y[MANIFOLD], c[C_MANIFOLD_VOLUME], c[C_MANIFOLD_BULK_MODULUS], c[C_CAVITATION_PRESSURE], c[C_PRESSURE_KNEE]
     )
     manifold_inflow = 0.0
     for i in range(N_GEARS):
@@ -495,11 +531,12 @@ def rig_rhs(t: float, y: np.ndarray, c: np.ndarray) -> np.ndarray:
             internal, out_ext, out_ret = actuator_leakages(
                 p_ext, p_ret, c[C_AMBIENT_PRESSURE], c[g + G_LEAKAGE_MULTIPLIER], c, g + G_ACTUATOR
             )
-            dy[b + EXT] = -q_ext - c[g + G_ACTUATOR + ACTUATOR_EXTEND_AREA] * stroke_rate - internal - out_ext
+            refill = refill_flow(p_manifold, p_ext, c, g + G_REFILL)
+            dy[b + EXT] = -q_ext + refill - c[g + G_ACTUATOR + ACTUATOR_EXTEND_AREA] * stroke_rate - internal - out_ext
             dy[b + RET] = -q_ret + c[g + G_ACTUATOR + ACTUATOR_RETRACT_AREA] * stroke_rate + internal - out_ret
-            dy[b + Q_EXT] = line_flow_rate_of_change(q_ext, p_ext, p_manifold, c, g + G_EXTEND_LINE)
-            dy[b + Q_RET] = line_flow_rate_of_change(q_ret, p_ret, p_manifold, c, g + G_RETRACT_LINE)
-            manifold_inflow += q_ext + q_ret
+            dy[b + Q_EXT] = line_flow_rate_of_change(q_ext, alpha, p_ext, p_manifold, c, g + G_EXTEND_LINE)
+            dy[b + Q_RET] = line_flow_rate_of_change(q_ret, alpha, p_ret, p_manifold, c, g + G_RETRACT_LINE)
+            manifold_inflow += q_ext + q_ret - refill
         if moving:
             weight = gear_weight_torque(alpha, c[C_GRAVITY], c[C_LOAD_FACTOR], c[C_ROLL], c[C_PITCH], c, g + G_BODY)
             drag = 0.0
@@ -507,7 +544,7 @@ def rig_rhs(t: float, y: np.ndarray, c: np.ndarray) -> np.ndarray:
                 drag = nose_drag_torque(alpha, c[C_DYNAMIC_PRESSURE], c[C_ANGLE_OF_ATTACK], c, g + G_DRAG)
             hydraulic = actuator_force(p_ext, p_ret, c, g + G_ACTUATOR) * ds_dalpha if hydraulics else 0.0
             spring = gear_lock_spring(alpha, c, g + G_BODY)
-            friction = c[g + G_BODY + BODY_FRICTION] * c[g + G_FRICTION_MULTIPLIER] * omega
+            friction = gear_friction(omega, c[g + G_FRICTION_MULTIPLIER], c, g + G_BODY)
             net = weight + drag + hydraulic + spring - friction
             if alpha <= 0.0 and omega <= 0.0 and net < 0.0:
                 net = 0.0  # released but pushed up (e.g. near 0 g): it rests on its stowed stop
