@@ -1,9 +1,10 @@
 name: clogged-restrictor
 description: >-
-  The nose actuator's restrictors keep half their area; the nose gear needs ~12.3 s, so at its 12 s limit
-  the monitor fails it and the crew sees GEAR NOT DOWN. The mains are not affected.
+  Contamination leaves the nose actuator's restrictor blocks a tenth of their area; the nose gear needs
+  ~15.7 s, so at its 12 s limit the monitor fails it and the crew sees GEAR NOT DOWN. The mains are not
+  affected.
 timeline:
-  - {at: 0.2, fault: {gear: nose_gear, type: RESTRICTOR_CLOG, magnitude: 0.5}}
+  - {at: 0.2, fault: {gear: nose_gear, type: RESTRICTOR_CLOG, magnitude: 0.1}}
   - {at: 0.5, release: all}
 expect:
   passed: false

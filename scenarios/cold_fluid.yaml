@@ -6,5 +6,5 @@ timeline:
 expect:
   passed: true
   gears:
-    nose_gear: {locked: true, time: [9.75, 10.0]}
-    left_main_gear: {locked: true, time: [10.6, 10.9]}
+    nose_gear: {locked: true, time: [7.5, 7.7]}
+    left_main_gear: {locked: true, time: [9.05, 9.3]}

@@ -6,5 +6,5 @@ timeline:
 expect:
   passed: true
   gears:
-    nose_gear: {locked: true, time: [5.9, 6.1], energy: [66, 81]}
+    nose_gear: {locked: true, time: [6.0, 6.2], energy: [60, 75]}
     left_main_gear: {time: [8.55, 8.75]}

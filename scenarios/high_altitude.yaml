@@ -6,5 +6,5 @@ timeline:
 expect:
   passed: true
   gears:
-    nose_gear: {locked: true, time: [7.75, 7.98]}
+    nose_gear: {locked: true, time: [7.55, 7.8]}
     right_main_gear: {time: [8.55, 8.75]}

@@ -6,5 +6,5 @@ timeline:
 expect:
   passed: true
   gears:
-    nose_gear: {locked: true, time: [11.5, 11.75]}
-    left_main_gear: {locked: true, time: [12.1, 12.35]}
+    nose_gear: {locked: true, time: [9.65, 9.95]}
+    left_main_gear: {locked: true, time: [13.0, 13.4]}

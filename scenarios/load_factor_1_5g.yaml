@@ -6,5 +6,5 @@ timeline:
 expect:
   passed: true
   gears:
-    nose_gear: {time: [5.3, 5.5]}
-    left_main_gear: {time: [6.7, 6.95]}
+    nose_gear: {time: [5.55, 5.75]}
+    left_main_gear: {time: [6.85, 7.05]}

@@ -6,5 +6,5 @@ timeline:
 expect:
   passed: true
   gears:
-    nose_gear: {locked: true, time: [7.6, 7.85]}
+    nose_gear: {locked: true, time: [7.45, 7.7]}
     left_main_gear: {time: [8.55, 8.75]}

@@ -6,7 +6,7 @@ expect:
   passed: true
   reports: 1
   gears:
-    nose_gear: {locked: true, time: [6.75, 6.95], energy: [32, 40]}
-    left_main_gear: {locked: true, time: [8.55, 8.75], energy: [8.5, 11]}
-    right_main_gear: {locked: true, time: [8.55, 8.75], energy: [8.5, 11]}
+    nose_gear: {locked: true, time: [6.75, 6.95], energy: [30, 35]}
+    left_main_gear: {locked: true, time: [8.55, 8.75], energy: [7, 9]}
+    right_main_gear: {locked: true, time: [8.55, 8.75], energy: [7, 9]}
   indication: {must_not: [GEAR DISAGREE, GEAR NOT DOWN]}

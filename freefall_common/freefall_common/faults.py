@@ -73,7 +73,7 @@ FAULTS: tuple[Fault, ...] = (
         2,
         "RESTRICTOR_CLOG",
         Target.GEAR,
-        "both restrictors of the gear's actuator keep this fraction of their area",
+        "both restrictor blocks of the gear's actuator (every path through them) keep this fraction of their area",
         "restrictor_area_fraction",
         Magnitude("area fraction kept", 0.0, 1.0, low_inclusive=False),
     ),

@@ -27,11 +27,19 @@ def test_braking_work_is_accounted_for_element_by_element(gear_id):
     terms = budget()[gear_id]
     braking = -terms["actuator_work"]
     assert braking > 0.9 * terms["weight_work"]  # the fluid takes most of the fall's energy
-    assert sum(terms[t] for t in HYDRAULIC_TERMS) == pytest.approx(braking, rel=1e-5)
+    assert sum(terms[t] for t in HYDRAULIC_TERMS) == pytest.approx(braking, rel=1e-4)
     assert all(terms[t] >= 0.0 for t in DISSIPATIVE)  # no element gives energy back
     # the mechanical side closes too: the fall's energy is in the kinetic energy at the lock or was taken
     inputs = terms["weight_work"] + terms["drag_work"] + terms["lock_spring_work"]
     assert inputs - braking - terms["friction_loss"] == pytest.approx(terms["kinetic_energy"], abs=0.05)
+
+
+def test_budget_residual_is_the_solvers_error_and_shrinks_with_its_tolerance():
+    params = NOMINAL
+    loose = energy_budget(params, params.nominal_flight(), rtol=1e-3)
+    tight = energy_budget(params, params.nominal_flight(), rtol=1e-7)
+    for gear_id in GEAR_IDS:
+        assert abs(tight[gear_id]["residual"]) < 0.1 * abs(loose[gear_id]["residual"]) + 1e-3
 
 
 def test_budget_converges_as_the_sampling_tightens():
@@ -45,7 +53,7 @@ def test_budget_converges_as_the_sampling_tightens():
 def test_a_bypass_takes_the_damping_away_from_the_restrictors():
     key = "nose_gear.restrictor_retract_"
     bypassed = budget(((key + "topology", "bypass"), (key + "parallel_diameter", 3.0e-3)))[NOSE]
-    series = budget()[NOSE]
+    series = budget(((key + "topology", "series"),))[NOSE]
     assert bypassed["restrictions"] < 0.8 * series["restrictions"]  # the pair of paths, bypass included
     assert bypassed["kinetic_energy"] > series["kinetic_energy"]  # less damping: it arrives faster
     assert bypassed["lines"] > series["lines"]  # the faster flow loses more in the tubes (~Q^1.75)

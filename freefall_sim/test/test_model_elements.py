@@ -13,7 +13,7 @@ from freefall_sim.model.fluid import effective_bulk_modulus, wall_bulk_modulus
 from freefall_sim.model.gear import GearBody
 from freefall_sim.model.hydraulics import Storage
 from freefall_sim.model.orifice import SHARP_EDGED_CD, Orifice, cd_long_orifice
-from freefall_sim.model.params import load_nominal
+from freefall_sim.model.params import NOMINAL_FILE, load_nominal, load_parameters
 from freefall_sim.model.system import FreefallSystem, build_gear
 from freefall_sim.model.tube import Tube
 
@@ -59,14 +59,12 @@ def test_isa_refuses_altitudes_outside_its_model():
         (40.0, 12.0),  # the Simscape stock-fluid table for 5606
     ],
 )
-def test_viscosity_law_reproduces_the_fluid_table(temperature, centistokes):
-    nominal_fluid = FreefallSystem(NOMINAL, NOMINAL.nominal_flight()).fluid_model
-    assert nominal_fluid.kinematic_viscosity(temperature) * 1e6 == pytest.approx(centistokes, rel=0.04)
-
-
-def test_viscosity_stays_inside_the_specification_maximum_at_the_cold_end():
-    nominal_fluid = FreefallSystem(NOMINAL, NOMINAL.nominal_flight()).fluid_model
-    assert nominal_fluid.kinematic_viscosity(-40.0) * 1e6 <= 600.0  # MIL-PRF-5606: <= 600 cSt at -40 C
+def test_mil_prf_5606_file_reproduces_its_fluid_table(temperature, centistokes):
+    params = load_parameters(NOMINAL_FILE.parent / "mil_prf_5606.yaml")
+    assert params.value("fluid.name") == "MIL-PRF-5606"
+    fluid = FreefallSystem(params, params.nominal_flight()).fluid_model
+    assert fluid.kinematic_viscosity(temperature) * 1e6 == pytest.approx(centistokes, rel=0.04)
+    assert fluid.kinematic_viscosity(-40.0) * 1e6 <= 600.0  # MIL-PRF-5606: <= 600 cSt at -40 C
 
 
 def test_fluid_gets_thinner_and_lighter_as_it_warms():

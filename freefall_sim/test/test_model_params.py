@@ -74,11 +74,10 @@ def test_flight_condition_refuses_bad_fields_by_name(field, value):
 
 
 @pytest.mark.parametrize(("temperature", "centistokes"), [(-40.0, 354.0), (0.0, 38.0), (20.0, 19.0), (40.0, 11.0)])
-def test_skydrol_example_file_switches_the_fluid_laws(temperature, centistokes):
+def test_nominal_fluid_is_skydrol_ld4(temperature, centistokes):
     from freefall_sim.model import FreefallSystem
-    from freefall_sim.model.params import NOMINAL_FILE
 
-    params = load_parameters(NOMINAL_FILE.parent / "skydrol_ld4.yaml")
+    params = load_parameters()
     assert params.value("fluid.name") == "Skydrol LD-4"
     fluid = FreefallSystem(params, params.nominal_flight()).fluid_model
     assert fluid.kinematic_viscosity(temperature) * 1e6 == pytest.approx(centistokes, rel=0.05)

@@ -94,21 +94,32 @@ def test_nose_gear_faster_with_airspeed_mains_unchanged():
         assert r[LEFT].extension_time == pytest.approx(runs[0][LEFT].extension_time, rel=0.005)
 
 
-@pytest.mark.parametrize("which", ["extend", "retract"])
-def test_smaller_restrictors_extend_slower_and_lock_softer(which):
+@pytest.mark.parametrize(("which", "floor"), [("retract", "cavitation"), ("retract", "none"), ("extend", "none")])
+def test_smaller_restrictors_extend_slower_and_lock_softer(which, floor):
     key = f"nose_gear.restrictor_{which}_diameter"
-    runs = [extension(overrides=((key, d),)) for d in (2.6e-3, 3.2e-3, 4.0e-3)]
+    runs = [extension(overrides=((key, d), ("fluid.pressure_floor", floor))) for d in (1.0e-3, 2.0e-3, 3.2e-3, 4.0e-3)]
     nose_times = [r[NOSE].extension_time for r in runs]
     nose_energy = [r[NOSE].kinetic_energy_at_lock for r in runs]
-    assert nose_times[0] > nose_times[1] > nose_times[2]
-    assert nose_energy[0] < nose_energy[1] < nose_energy[2]
+    assert all(a > b for a, b in zip(nose_times, nose_times[1:]))
+    assert all(a < b for a, b in zip(nose_energy, nose_energy[1:]))
+
+
+def test_restrictor_1_cannot_brake_a_cavitating_extend_chamber():
+    # the nose's extend chamber grows faster than the reservoir's few bar can fill it through the valve port, so
+    # it cavitates throughout the fall: its pressure sits on the floor whatever restrictor 1 is, and restrictor 1
+    # changes nothing. With the paper-literal law (no floor) the chamber pulls, and restrictor 1 brakes.
+    key = "nose_gear.restrictor_extend_diameter"
+    floored = [extension(overrides=((key, d),))[NOSE] for d in (1.0e-3, 4.0e-3)]
+    assert floored[0].extension_time == pytest.approx(floored[1].extension_time, rel=2e-3)
+    literal = [extension(overrides=((key, d), ("fluid.pressure_floor", "none")))[NOSE] for d in (1.0e-3, 4.0e-3)]
+    assert literal[0].extension_time > 1.02 * literal[1].extension_time
 
 
 def test_smaller_main_damper_slows_both_mains():
     small = extension(
         overrides=(
-            ("left_main_gear.restrictor_retract_diameter", 2.8e-3),
-            ("right_main_gear.restrictor_retract_diameter", 2.8e-3),
+            ("left_main_gear.restrictor_retract_diameter", 2.4e-3),
+            ("right_main_gear.restrictor_retract_diameter", 2.4e-3),
         )
     )
     assert small[LEFT].extension_time > extension()[LEFT].extension_time + 0.3
@@ -157,7 +168,7 @@ def test_chunked_stepping_gives_the_same_result_as_one_chunk():
 
 # ----- limit case: no hydraulics, no drag -> a rigid pendulum ------------------------------------------
 def pendulum(friction: float, lock_spring: bool):
-    values = {f"{g}.viscous_friction": friction for g in GEAR_IDS}
+    values = {f"{g}.viscous_friction": friction for g in GEAR_IDS} | {f"{g}.coulomb_friction": 0.0 for g in GEAR_IDS}
     if not lock_spring:
         values.update({f"{g}.lock_spring_torque": 0.0 for g in GEAR_IDS})
     params = NOMINAL.with_values(values, "test")

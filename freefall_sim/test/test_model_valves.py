@@ -17,7 +17,7 @@ from freefall_sim.model.valves import SNUBBER_CLOSING, RefillValve, Restriction,
 pytestmark = pytest.mark.unit
 
 NOMINAL = load_nominal()
-FLUID = FreefallSystem(NOMINAL, NOMINAL.nominal_flight()).fluid  # MIL-PRF-5606 at 20 C
+FLUID = FreefallSystem(NOMINAL, NOMINAL.nominal_flight()).fluid  # the nominal fluid at 20 C
 FLOWS = [3e-4, 1e-4, 1e-5, 1e-7, -1e-7, -1e-5, -1e-4, -3e-4]  # m^3/s, + out of the actuator
 CRACKING, FULL_OPEN = 0.2e5, 1.0e5  # Pa
 

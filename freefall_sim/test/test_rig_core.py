@@ -48,7 +48,7 @@ def unchanged(times, gear_ids, rel=0.005):
 
 
 def test_restrictor_clog_slows_that_gear_only():
-    times, _, core, _ = run(((NOSE, CODE["RESTRICTOR_CLOG"], 0.6),))
+    times, _, core, _ = run(((NOSE, CODE["RESTRICTOR_CLOG"], 0.3),))
     assert times[NOSE] > run()[0][NOSE] + 0.5
     unchanged(times, (LEFT, RIGHT))
     assert core.active_faults() == [CODE["RESTRICTOR_CLOG"]]
@@ -61,7 +61,7 @@ def test_actuator_leak_bypasses_the_damper_of_that_gear_only():
 
 
 def test_friction_increase_slows_that_gear_only():
-    times, _, _, _ = run(((RIGHT, CODE["FRICTION_INCREASE"], 30.0),))
+    times, _, _, _ = run(((RIGHT, CODE["FRICTION_INCREASE"], 5.0),))
     assert times[RIGHT] > run()[0][RIGHT] + 0.3
     unchanged(times, (NOSE, LEFT))
 

@@ -3,7 +3,18 @@
 import pytest
 
 from freefall_studies.cases import StudyError
-from freefall_studies.optimization import Constraint, Study, Variable, load_study, optimize, paper_study
+from freefall_studies.optimization import (
+    PAPER_ENERGY_FRACTION,
+    PAPER_RESTRICTORS,
+    PAPER_TIME_BOUND,
+    Constraint,
+    Study,
+    Variable,
+    load_study,
+    optimize,
+    paper_study,
+    parse_variable,
+)
 from freefall_studies.sweep import lhs_cases, parse_axis, run_sweep
 
 pytestmark = pytest.mark.unit
@@ -14,28 +25,48 @@ def paper_optimum():
     return optimize(paper_study())
 
 
-def test_default_optimization_converges_inside_the_bounds_and_lowers_the_lock_energy(paper_optimum):
+def test_paper_study_reproduces_the_papers_restrictor_optimum(paper_optimum):
     result = paper_optimum
     assert result.success, result.message
-    for key, value in result.optimum.items():
-        assert 0.5e-3 <= value <= 4.0e-3, key
-    assert all(margin >= -1e-6 for margin in result.final["margins"].values())
-    assert result.final["objective"] < 0.95 * result.initial["objective"]  # a real reduction
-    # the optimum is where the extension-time bound binds (lower energy would take longer than 7.5 s)
-    assert result.final["gears"]["nose_gear"]["extension_time"] == pytest.approx(7.5, abs=0.01)
+    # the paper: both restrictors 3.2 -> 0.55275 mm, 11.7 % less lock energy, within the time bound
+    for key in PAPER_RESTRICTORS:
+        assert 0.45e-3 <= result.optimum[key] <= 0.70e-3, key
+    reduction = 1.0 - result.final["objective"] / result.initial["objective"]
+    assert 0.102 <= reduction <= 0.132
+    assert result.final["gears"]["nose_gear"]["extension_time"] <= PAPER_TIME_BOUND
+    # a feasibility search stops at its first feasible design: every iterate before it violated a bound
+    energies = [row["objective"] for row in result.iterations]
+    bound = PAPER_ENERGY_FRACTION * energies[0]
+    assert all(e > bound - 1e-3 for e in energies[:-1]) and energies[-1] <= bound + 1e-3
+    assert all(b < a for a, b in zip(energies, energies[1:]))  # each step lowered the violation
 
 
-def test_a_different_start_reaches_the_same_optimum(paper_optimum):
-    other = optimize(paper_study(), initial=[2.0e-3, 3.8e-3])
-    assert other.success
-    # the same lock energy and the same damper (restrictor 2) ...
-    assert other.final["objective"] == pytest.approx(paper_optimum.final["objective"], rel=0.002)
-    retract = "nose_gear.restrictor_retract_diameter"
-    assert other.optimum[retract] == pytest.approx(paper_optimum.optimum[retract], rel=0.002)
-    # ... while restrictor 1 is only weakly determined: along the active time bound the lock energy changes by
-    # ~0.1% over its whole upper range, so both runs stop somewhere in it (docs/model.md explains why)
-    extend = "nose_gear.restrictor_extend_diameter"
-    assert min(other.optimum[extend], paper_optimum.optimum[extend]) > 3.5e-3
+def test_untied_restrictor_1_stays_put_because_its_chamber_cavitates(paper_optimum):
+    untied = optimize(paper_study(tied=False))
+    assert untied.success, untied.message
+    extend, retract = PAPER_RESTRICTORS
+    # the gradient has (almost) no component along restrictor 1: the search moves restrictor 2 alone ...
+    assert untied.optimum[extend] > 3.0e-3
+    assert 0.45e-3 <= untied.optimum[retract] <= 0.70e-3
+    # ... to the same lock energy
+    assert untied.final["objective"] == pytest.approx(paper_optimum.final["objective"], rel=2e-3)
+
+
+def test_minimisation_goes_at_least_as_low_as_the_feasibility_search(paper_optimum):
+    study = paper_study()
+    study.method = "minimize"
+    lowest = optimize(study)
+    assert lowest.success, lowest.message
+    assert lowest.final["objective"] <= paper_optimum.final["objective"] + 1e-6
+    assert all(margin >= -1e-6 for margin in lowest.final["margins"].values())
+
+
+def test_a_variable_can_tie_several_parameters():
+    variable = parse_variable("nose_gear.restrictor_extend_diameter, nose_gear.restrictor_retract_diameter=1e-3:4e-3")
+    assert variable.keys == PAPER_RESTRICTORS
+    assert variable.initial == pytest.approx(3.2e-3)
+    with pytest.raises(StudyError, match="nose_gear.bogus"):
+        parse_variable("nose_gear.restrictor_extend_diameter,nose_gear.bogus=1e-3:4e-3")
 
 
 def test_all_gear_study_minimizes_the_largest_lock_energy():
@@ -121,3 +152,23 @@ def test_bad_sweep_axes_are_refused(text, words):
         parse_axis(text)
     for word in words:
         assert word in str(err.value)
+
+
+def test_actuator_sizing_meets_its_margin_and_sets_the_nominal_bores():
+    from freefall_sim.model import load_nominal
+    from freefall_sim.model.system import build_gear
+    from freefall_studies.sizing import rounded_up, size_actuator
+
+    nominal = load_nominal()
+    for gear_id in ("nose_gear", "left_main_gear"):
+        sizing = size_actuator(nominal, gear_id)
+        assert nominal.number(f"{gear_id}.actuator_bore") == pytest.approx(rounded_up(sizing.bore), abs=1e-9)
+        # the torque is linear in the retracting area, so twice the margin needs exactly twice the area
+        double = size_actuator(nominal, gear_id, margin=4.0)
+
+        def area(bore: float, gear_id: str = gear_id) -> float:
+            return build_gear(
+                nominal.with_values({f"{gear_id}.actuator_bore": bore}, "t"), gear_id
+            ).actuator.retract_area
+
+        assert area(double.bore) / area(sizing.bore) == pytest.approx(2.0, rel=1e-4)

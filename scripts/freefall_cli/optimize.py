@@ -19,11 +19,13 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     p = subparsers.add_parser(
         "optimize",
         help="optimise restrictors (default: the paper's nose-gear study)",
-        description="Gradient-based (SLSQP) optimisation on the model. Without arguments: the paper's setup, "
-        "nose-gear restrictors 1 and 2 in [0.5, 4] mm from 3.2 mm, minimising the nose gear's lock "
-        "energy within [5, 100] J and 7.5 s. Measures: GEAR.QUANTITY or max(QUANTITY)/min(QUANTITY) "
-        "over the released gears; QUANTITY one of extension_time, kinetic_energy_at_lock, "
-        "peak_pressure, peak_angular_velocity.",
+        description="Gradient-based optimisation on the model. Without arguments: the paper's Section 5 study "
+        "the paper's way, a Signal-Constraint feasibility search from 3.2 mm on the nose gear's restrictors "
+        "1 and 2 (one diameter for both, in [0.5, 4] mm) that stops at the first design whose lock energy "
+        "is between the monitor's 2 J and 88.3 % of the initial design's (the paper's -11.7 %) and whose "
+        "extension takes at most 7.5 s; --method minimize finds the lowest lock energy instead (SLSQP). "
+        "Measures: GEAR.QUANTITY or max(QUANTITY)/min(QUANTITY) over the released gears; QUANTITY one of "
+        "extension_time, kinetic_energy_at_lock, peak_pressure, peak_angular_velocity.",
     )
     p.add_argument("--study", metavar="FILE", help="study YAML (variables, minimize, constraints, gears, ...)")
     p.add_argument(
@@ -31,7 +33,20 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         action="append",
         default=[],
         metavar="KEY=LOW:HIGH[:INITIAL]",
-        help="a design variable (SI units), repeatable; replaces the default variables",
+        help="a design variable (SI units), repeatable; replaces the default variables; KEY1,KEY2=... ties "
+        "several parameters to one value",
+    )
+    p.add_argument(
+        "--method",
+        choices=("feasibility", "minimize"),
+        help="feasibility: stop at the first design meeting every constraint (the paper's Signal Constraint); "
+        "minimize: the lowest objective (SLSQP). Default: the study's (the paper's: feasibility; --var/"
+        "--minimize/--study without a method: minimize)",
+    )
+    p.add_argument(
+        "--untie",
+        action="store_true",
+        help="the paper's study with restrictors 1 and 2 as two separate variables",
     )
     p.add_argument("--minimize", metavar="MEASURE", help="objective, e.g. 'max(kinetic_energy_at_lock)'")
     p.add_argument(
@@ -65,11 +80,15 @@ def build_study(args: argparse.Namespace) -> Study:
     )
 
     try:
-        study = load_study(args.study) if args.study else paper_study()
+        study = load_study(args.study) if args.study else paper_study(tied=not args.untie)
         if args.var:
             study.variables = [parse_variable(v) for v in args.var]
         if args.minimize:
             study.objective = args.minimize
+        if (args.var or args.minimize) and not args.study:
+            study.method = "minimize"  # a study of your own: the true optimum unless told otherwise
+        if args.method:
+            study.method = args.method
         if args.constraint:
             study.constraints = [parse_constraint(c) for c in args.constraint]
         if args.gears:
@@ -91,9 +110,10 @@ def run(args: argparse.Namespace) -> int:
 
     study = build_study(args)
     if not args.json:
-        names = [v.key for v in study.variables]
+        names = [key for v in study.variables for key in v.keys]
         limits = [f"{c.measure} {'<=' if c.sense == 'max' else '>='} {c.bound:g}" for c in study.constraints]
-        print(f"minimise {study.objective} over {', '.join(names)}; subject to {', '.join(limits) or 'nothing'}")
+        goal = f"minimise {study.objective}" if study.method == "minimize" else "first design meeting the bounds"
+        print(f"{goal} ({study.method}) over {', '.join(names)}; subject to {', '.join(limits) or 'nothing'}")
         print(f"{'it':>3} " + " ".join(f"{n.split('.')[-1][:24]:>24}" for n in names) + f" {'objective':>12}")
 
     def show(row: dict) -> None:
@@ -110,6 +130,7 @@ def run(args: argparse.Namespace) -> int:
     before, after = result.initial["objective"], result.final["objective"]
     document = {
         "study": {
+            "method": study.method,
             "variables": [v.__dict__ for v in study.variables],
             "objective": study.objective,
             "constraints": [c.__dict__ for c in study.constraints],

@@ -232,7 +232,7 @@ def _print_budget(budgets: dict[str, dict[str, float]]) -> None:
     gear_ids = list(budgets)
     print("energy budget (J), release to lock")
     print(f"{'':<22}" + "".join(f"{g:>16}" for g in gear_ids))
-    rows = [*MECHANICAL_TERMS, "kinetic_energy", "braking work went to:", *HYDRAULIC_TERMS, "quadrature_residual"]
+    rows = [*MECHANICAL_TERMS, "kinetic_energy", "braking work went to:", *HYDRAULIC_TERMS, "residual"]
     for row in rows:
         if row not in budgets[gear_ids[0]]:
             print(f"  {row}")

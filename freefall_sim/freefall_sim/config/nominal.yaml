@@ -21,15 +21,15 @@ nominal_flight_condition:
   normal_load_factor: {value: 1.0, source: "[EST] 1 g level flight"}
 
 fluid:
-  name: {value: MIL-PRF-5606, choices: [MIL-PRF-5606, Skydrol LD-4], source: "label of the fluid whose laws follow; config/skydrol_ld4.yaml switches all of them"}
-  temperature: {value: 20.0, unit: degC, range: [-40.0, 70.0], source: "[EST] reservoir temperature of the nominal case; the viscosity law is valid -40..+70 C"}
-  viscosity_walther_a: {value: 7.450, unit: "1", range: [5.0, 10.0], source: "[SRC] Walther-law fit for MIL-F-5606 used by Simscape's stock fluids (log log (nu_cSt + C) = A - B log T_K)"}
-  viscosity_walther_b: {value: 2.970, unit: "1", range: [1.0, 5.0], source: "[SRC] as above"}
-  viscosity_walther_c: {value: 1.6e-7, unit: m^2/s, range: [0.0, 1.0e-6], source: "[SRC] as above, C = 0.16 cSt"}
-  density_reference: {value: 860.0, unit: kg/m^3, range: [700.0, 1200.0], source: "[SRC] MIL-F-5606 at 20 C (Simscape stock fluid)"}
-  density_reference_temperature: {value: 20.0, unit: degC, range: [-40.0, 70.0], source: "[SRC] as above"}
-  density_temperature_slope: {value: -0.63, unit: kg/(m^3 K), range: [-2.0, 0.0], source: "[SRC] as above"}
-  bulk_modulus: {value: 1.79e9, unit: Pa, range: [5.0e8, 3.0e9], source: "[SRC] MIL-PRF-5606 isentropic tangent bulk modulus ~1.79 GPa"}
+  name: {value: Skydrol LD-4, choices: [Skydrol LD-4, MIL-PRF-5606], source: "[SRC] label of the fluid whose laws follow: transport jets' hydraulics use phosphate-ester fluid (Skydrol, Hyjet); config/mil_prf_5606.yaml switches all of them to the mineral-oil fluid of smaller aircraft"}
+  temperature: {value: 20.0, unit: degC, range: [-40.0, 70.0], source: "[EST] reservoir temperature of the nominal case; the viscosity laws are valid -40..+70 C"}
+  viscosity_walther_a: {value: 7.5515, unit: "1", range: [5.0, 10.0], source: "[SRC] Walther-law fit for Skydrol LD-4 used by Simscape's stock fluids (log log (nu_cSt + C) = A - B log T_K)"}
+  viscosity_walther_b: {value: 3.0178, unit: "1", range: [1.0, 5.0], source: "[SRC] as above"}
+  viscosity_walther_c: {value: 2.561e-7, unit: m^2/s, range: [0.0, 1.0e-6], source: "[SRC] as above, C = 0.2561 cSt"}
+  density_reference: {value: 990.0, unit: kg/m^3, range: [700.0, 1200.0], source: "[SRC] Skydrol LD-4 at 24 C"}
+  density_reference_temperature: {value: 24.0, unit: degC, range: [-40.0, 70.0], source: "[SRC] as above"}
+  density_temperature_slope: {value: -0.7813, unit: kg/(m^3 K), range: [-2.0, 0.0], source: "[SRC] as above"}
+  bulk_modulus: {value: 1.9e9, unit: Pa, range: [5.0e8, 3.0e9], source: "[EST] phosphate esters sit between MIL-PRF-5606 (1.79 GPa) and Skydrol 500B-4 (2.34 GPa)"}
   cavitation_pressure: {value: 2000.0, unit: Pa, range: [0.0, 50000.0], source: "[EST] vapour/air-release floor of a volume drained below ambient: a few kPa abs"}
   pressure_floor: {value: cavitation, choices: [cavitation, none], source: "[EST] cavitation: no pressure falls below cavitation_pressure (a drained volume fills with vapour and air); none: the paper's Eqs 15-16 taken literally, pressure linear in the stored volume and free to go below zero (shows what the floor changes)"}
 
@@ -41,7 +41,7 @@ tubing:
   poisson_ratio: {value: 0.29, unit: "1", range: [0.2, 0.45], source: "[SRC] CRES, nu 0.29"}
 
 free_fall_valve:
-  port_diameter: {value: 6.0e-3, unit: m, range: [1.0e-3, 20.0e-3], source: "[EST] spool port of a 1/2 in line valve; sharp-edged Cd 0.6 (paper)"}
+  port_diameter: {value: 2.194e-3, unit: m, range: [1.0e-3, 20.0e-3], source: "[CAL] each line's damping orifice in the free-fall valve (sharp-edged, Cd 0.6), where most of the extension's damping is taken: sized so the nominal nose extension takes 6.86 s (docs/model.md, calibration)"}
   internal_volume: {value: 5.0e-5, unit: m^3, range: [1.0e-6, 1.0e-3], source: "[EST] valve body and return manifold galleries, 50 cm^3"}
   check_cracking_pressure: {value: 0.2e5, unit: Pa, range: [0.0, 5.0e6], source: "[EST] 0.2 bar, a poppet check valve's cracking pressure (restrictor check valves and refill valves)"}
   check_full_open_pressure: {value: 1.0e5, unit: Pa, range: [1.0, 1.0e7], source: "[EST] 1 bar: fully open a little above cracking"}
@@ -57,10 +57,10 @@ nose_gear:
   moment_of_inertia: {value: 220.0, unit: kg m^2, range: [1.0, 20000.0], source: "[EST] about the pivot (m a^2 = 178 plus distribution)"}
   length: {value: 1.4, unit: m, range: [0.2, 6.0], source: "[EST] pivot to wheel axle"}
   viscous_friction: {value: 60.0, unit: N m s/rad, range: [0.0, 1.0e5], source: "[EST] bearings, door linkage: ~1% of the weight torque at 0.3 rad/s"}
-  coulomb_friction: {value: 0.0, unit: N m, range: [0.0, 5000.0], source: "[EST] dry friction of bearings, seals and door linkage (smooth sign, full above ~0.6 deg/s); 0: lumped into the viscous term"}
+  coulomb_friction: {value: 20.0, unit: N m, range: [0.0, 5000.0], source: "[EST] dry friction of pivot bearings, actuator seals and the door linkage, ~1% of the largest weight torque (1.9 kN m); smooth sign, full above ~0.6 deg/s"}
   lock_spring_torque: {value: 0.0, unit: N m, range: [0.0, 5000.0], source: "[EST] the nose gear's lock is driven home by weight at +4 deg pitch and by drag; its lock springs are not modelled"}
   lock_spring_engage_angle: {value: 1.4835, unit: rad, range: [1.0, 1.55], source: "[EST] 85 deg (unused while the torque is 0)"}
-  actuator_bore: {value: 88.6e-3, unit: m, range: [10.0e-3, 300.0e-3], source: "[CAL] sized with both restrictors at the paper's initial 3.2 mm so the nominal extension takes 6.86 s (docs/model.md, calibration)"}
+  actuator_bore: {value: 70.0e-3, unit: m, range: [10.0e-3, 300.0e-3], source: "[EST] sized, not fitted: retraction torque at 207 bar twice the largest the gear needs (weight at 1 g plus drag at 250 kt, sea level) at every angle: 69.3 mm, rounded up (docs/model.md, actuator sizing)"}
   actuator_rod_diameter: {value: 30.0e-3, unit: m, range: [5.0e-3, 250.0e-3], source: "[EST] rod for a ~0.3 m stroke in compression"}
   actuator_dead_volume: {value: 2.0e-5, unit: m^3, range: [1.0e-7, 1.0e-3], source: "[EST] each chamber at end of stroke: port, end cap, hose to the restrictor"}
   actuator_barrel_wall_thickness: {value: 4.0e-3, unit: m, range: [0.5e-3, 30.0e-3], source: "[EST] steel barrel (same E, nu as tubing)"}
@@ -76,18 +76,18 @@ nose_gear:
   retract_line_length: {value: 7.0, unit: m, range: [0.1, 50.0], source: "[EST] as the extend line"}
   retract_line_inner_diameter: {value: 8.255e-3, unit: m, range: [2.0e-3, 50.0e-3], source: "[SRC] 3/8 in x 0.025 in CRES tube"}
   retract_line_wall_thickness: {value: 0.635e-3, unit: m, range: [0.2e-3, 5.0e-3], source: "[SRC] 0.025 in"}
-  restrictor_extend_diameter: {value: 3.2e-3, unit: m, range: [0.3e-3, 20.0e-3], source: "[EST] restrictor 1, the paper's initial design (Table 1)"}
+  restrictor_extend_diameter: {value: 3.2e-3, unit: m, range: [0.3e-3, 20.0e-3], source: "[SRC] trim restrictor 1, the paper's initial design (Table 1)"}
   restrictor_extend_discharge: {value: sharp_edged, choices: [sharp_edged, length_dependent], source: "[EST] thin-plate restrictor: Cd 0.6 (paper)"}
   restrictor_extend_length: {value: 1.0e-3, unit: m, range: [1.0e-4, 0.1], source: "[EST] used only if length_dependent"}
-  restrictor_extend_topology: {value: series, choices: [series, bypass, one_way, snubber], source: "[EST] the restrictor alone carries the line flow (the paper's circuit); bypass: a fixed orifice in parallel; one_way: a check valve in parallel; snubber: the main port in parallel, covered near the lock (docs/model.md, valves)"}
-  restrictor_extend_parallel_diameter: {value: 5.0e-3, unit: m, range: [0.1e-3, 20.0e-3], source: "[EST] bypass orifice, check-valve seat or snubber port (unused with series)"}
+  restrictor_extend_topology: {value: bypass, choices: [series, bypass, one_way, snubber], source: "[EST] restrictor block: a fixed main orifice with a trim restrictor in parallel, the trim setting the damping finely (and a blocked trim cannot stop the extension); the trim restrictor is the paper's restrictor 1 (series: the restrictor alone; one_way: a check valve in parallel; snubber: the main port in parallel, covered near the lock; docs/model.md, valves)"}
+  restrictor_extend_parallel_diameter: {value: 3.237e-3, unit: m, range: [0.1e-3, 20.0e-3], source: "[CAL] the block's fixed main orifice, so that the paper's optimum (both trim restrictors 3.2 -> 0.55 mm) lowers the lock energy by the paper's 11.7% (docs/model.md, calibration)"}
   restrictor_extend_free_direction: {value: into_actuator, choices: [into_actuator, out_of_actuator], source: "[EST] one_way only: the direction its check valve passes freely"}
   restrictor_extend_snubber_angle: {value: 1.3963, unit: rad, range: [0.0, 1.55], source: "[EST] snubber only: 80 deg, where the spear starts covering the main port (closed 3 deg later)"}
-  restrictor_retract_diameter: {value: 3.2e-3, unit: m, range: [0.3e-3, 20.0e-3], source: "[SRC] restrictor 2, the paper's initial design (Table 1)"}
+  restrictor_retract_diameter: {value: 3.2e-3, unit: m, range: [0.3e-3, 20.0e-3], source: "[SRC] trim restrictor 2, the paper's initial design (Table 1)"}
   restrictor_retract_discharge: {value: length_dependent, choices: [sharp_edged, length_dependent], source: "[EST] drilled plug restrictor: Cd from Eqs 12-14"}
   restrictor_retract_length: {value: 6.0e-3, unit: m, range: [1.0e-4, 0.1], source: "[EST] plug length"}
-  restrictor_retract_topology: {value: series, choices: [series, bypass, one_way, snubber], source: "[EST] the restrictor alone carries the line flow (the paper's circuit); bypass: a fixed orifice in parallel; one_way: a check valve in parallel; snubber: the main port in parallel, covered near the lock (docs/model.md, valves)"}
-  restrictor_retract_parallel_diameter: {value: 5.0e-3, unit: m, range: [0.1e-3, 20.0e-3], source: "[EST] bypass orifice, check-valve seat or snubber port (unused with series)"}
+  restrictor_retract_topology: {value: bypass, choices: [series, bypass, one_way, snubber], source: "[EST] restrictor block: a fixed main orifice with a trim restrictor in parallel, the trim setting the damping finely (and a blocked trim cannot stop the extension); the trim restrictor is the paper's restrictor 2 (series: the restrictor alone; one_way: a check valve in parallel; snubber: the main port in parallel, covered near the lock; docs/model.md, valves)"}
+  restrictor_retract_parallel_diameter: {value: 3.237e-3, unit: m, range: [0.1e-3, 20.0e-3], source: "[CAL] the block's fixed main orifice, so that the paper's optimum (both trim restrictors 3.2 -> 0.55 mm) lowers the lock energy by the paper's 11.7% (docs/model.md, calibration)"}
   restrictor_retract_free_direction: {value: into_actuator, choices: [into_actuator, out_of_actuator], source: "[EST] one_way only: the direction its check valve passes freely"}
   restrictor_retract_snubber_angle: {value: 1.3963, unit: rad, range: [0.0, 1.55], source: "[EST] snubber only: 80 deg, where the spear starts covering the main port (closed 3 deg later)"}
   refill_valve_diameter: {value: 0.0, unit: m, range: [0.0, 20.0e-3], source: "[EST] check valve from the return manifold into the extend chamber (anti-cavitation); 0: none, the paper's circuit"}
@@ -111,10 +111,10 @@ left_main_gear: &main_gear
   moment_of_inertia: {value: 1200.0, unit: kg m^2, range: [1.0, 20000.0], source: "[EST] about the pivot (m a^2 = 1014 plus distribution)"}
   length: {value: 2.0, unit: m, range: [0.2, 6.0], source: "[EST] pivot to wheel axle"}
   viscous_friction: {value: 200.0, unit: N m s/rad, range: [0.0, 1.0e5], source: "[EST] bearings, side-brace and door linkage"}
-  coulomb_friction: {value: 0.0, unit: N m, range: [0.0, 5000.0], source: "[EST] dry friction of bearings, seals and door linkage (smooth sign, full above ~0.6 deg/s); 0: lumped into the viscous term"}
+  coulomb_friction: {value: 80.0, unit: N m, range: [0.0, 5000.0], source: "[EST] pivot bearings, side-brace joints, seals and door linkage, ~1% of the largest weight torque (7.6 kN m)"}
   lock_spring_torque: {value: 1000.0, unit: N m, range: [0.0, 5000.0], source: "[EST] side-stay lock springs pulling the lock links over centre, as gear torque (not in the paper): ~160 J over the last 9 deg carry the upper wing's gear through its uphill last degrees up to ~6 deg of roll"}
   lock_spring_engage_angle: {value: 1.3963, unit: rad, range: [1.0, 1.55], source: "[EST] 80 deg: the lock links reach the springs' effective range"}
-  actuator_bore: {value: 102.3e-3, unit: m, range: [10.0e-3, 300.0e-3], source: "[CAL] sized with restrictor 2 at 3.2 mm so the nominal extension takes 8.65 s (docs/model.md, calibration)"}
+  actuator_bore: {value: 73.0e-3, unit: m, range: [10.0e-3, 300.0e-3], source: "[EST] sized as the nose actuator: 2x the weight torque at 1 g at every angle at 207 bar: 73.0 mm (docs/model.md, actuator sizing)"}
   actuator_rod_diameter: {value: 30.0e-3, unit: m, range: [5.0e-3, 250.0e-3], source: "[EST] the main actuator shortens as the gear extends, so P_R on the rod area resists the fall: P_R A_rod |r| (~60 N m) must stay below the weight torque at the lock, m g a cos 89 deg (~130 N m), or the gear stalls short of the lock"}
   actuator_dead_volume: {value: 3.0e-5, unit: m^3, range: [1.0e-7, 1.0e-3], source: "[EST] each chamber at end of stroke"}
   actuator_barrel_wall_thickness: {value: 6.0e-3, unit: m, range: [0.5e-3, 30.0e-3], source: "[EST] steel barrel"}
@@ -137,7 +137,7 @@ left_main_gear: &main_gear
   restrictor_extend_parallel_diameter: {value: 5.0e-3, unit: m, range: [0.1e-3, 20.0e-3], source: "[EST] bypass orifice, check-valve seat or snubber port (unused with series)"}
   restrictor_extend_free_direction: {value: into_actuator, choices: [into_actuator, out_of_actuator], source: "[EST] one_way only: the direction its check valve passes freely"}
   restrictor_extend_snubber_angle: {value: 1.3963, unit: rad, range: [0.0, 1.55], source: "[EST] snubber only: 80 deg, where the spear starts covering the main port (closed 3 deg later)"}
-  restrictor_retract_diameter: {value: 3.2e-3, unit: m, range: [0.3e-3, 20.0e-3], source: "[EST] restrictor 2, the extension damper, as the nose gear's initial design"}
+  restrictor_retract_diameter: {value: 2.739e-3, unit: m, range: [0.3e-3, 20.0e-3], source: "[CAL] restrictor 2, the main gears' extension damper (the paper gives only the nose gear's restrictors): sized so the nominal extension takes 8.65 s (docs/model.md, calibration)"}
   restrictor_retract_discharge: {value: length_dependent, choices: [sharp_edged, length_dependent], source: "[EST] drilled plug restrictor"}
   restrictor_retract_length: {value: 6.0e-3, unit: m, range: [1.0e-4, 0.1], source: "[EST] plug length"}
   restrictor_retract_topology: {value: series, choices: [series, bypass, one_way, snubber], source: "[EST] the restrictor alone carries the line flow (the paper's circuit); bypass: a fixed orifice in parallel; one_way: a check valve in parallel; snubber: the main port in parallel, covered near the lock (docs/model.md, valves)"}

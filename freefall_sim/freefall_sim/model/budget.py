@@ -22,8 +22,8 @@ So the braking work is the sum of
 - ``fluid_inertia``: I Q dQ/dt, the kinetic energy of the lines' fluid.
 
 The powers are sampled on the solver's dense output and integrated by the trapezoid rule up to each gear's
-lock; ``quadrature_residual`` is the actuator work minus their sum, the integration's error (the identity
-itself is exact).
+lock; ``residual`` is the actuator work (integrated with the state) minus their sum: the solver's and the
+quadrature's error, since the identity itself is exact.
 """
 
 from __future__ import annotations
@@ -39,7 +39,7 @@ from freefall_sim.model.extension import DEFAULT_MAX_TIME, run_extension
 from freefall_sim.model.hydraulics import line_drops, storage_pressure
 from freefall_sim.model.jit import kernel
 from freefall_sim.model.params import ParameterSet
-from freefall_sim.model.simulation import Simulation
+from freefall_sim.model.simulation import DEFAULT_RTOL, Simulation
 from freefall_sim.model.system import (
     C_AMBIENT_PRESSURE,
     C_CAVITATION_PRESSURE,
@@ -76,7 +76,7 @@ HYDRAULIC_TERMS = (
     "fluid_inertia",
 )
 MECHANICAL_TERMS = ("weight_work", "drag_work", "lock_spring_work", "friction_loss", "actuator_work")
-DEFAULT_SAMPLE_INTERVAL = 1e-3  # s: the quadrature residual stays below ~1e-5 of the braking work
+DEFAULT_SAMPLE_INTERVAL = 1e-3  # s: the budget's terms move < 1e-6 of the braking work at 4x finer
 
 
 @kernel
@@ -113,13 +113,14 @@ def energy_budget(
     gear_ids: Sequence[str] = GEAR_IDS,
     sample_interval: float = DEFAULT_SAMPLE_INTERVAL,
     max_time: float = DEFAULT_MAX_TIME,
+    rtol: float = DEFAULT_RTOL,
 ) -> dict[str, dict[str, float]]:
     """Each released gear's energy budget (J) from its release to its lock (or ``max_time``, s): the
     MECHANICAL_TERMS of the ODE's audit, ``kinetic_energy`` at the lock, the HYDRAULIC_TERMS the braking work
-    went to (they add up to -actuator_work) and ``quadrature_residual``."""
-    audit_run = run_extension(params, flight, gear_ids=gear_ids, max_time=max_time)
+    went to (they add up to -actuator_work) and ``residual``; ``rtol`` is the solver's."""
+    audit_run = run_extension(params, flight, gear_ids=gear_ids, max_time=max_time, rtol=rtol)
     system = FreefallSystem(params, flight)
-    sim = Simulation(system)
+    sim = Simulation(system, rtol=rtol)
     released = sim.release(gear_ids)
     indices = [GEAR_IDS.index(g) for g in released]
     ends = {i: audit_run.gears[GEAR_IDS[i]].extension_time or max_time for i in indices}
@@ -148,6 +149,6 @@ def energy_budget(
         terms = {term: gear.audit[term] for term in MECHANICAL_TERMS}
         terms["kinetic_energy"] = gear.audit["kinetic_energy"]
         terms.update(zip(HYDRAULIC_TERMS, map(float, totals[i])))
-        terms["quadrature_residual"] = -terms["actuator_work"] - float(totals[i].sum())
+        terms["residual"] = -terms["actuator_work"] - float(totals[i].sum())
         budgets[GEAR_IDS[i]] = terms
     return budgets

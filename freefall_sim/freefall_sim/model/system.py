@@ -129,7 +129,7 @@ class GearFaults:
     (its ``state``). The defaults are a healthy gear."""
 
     uplock_jammed: bool = False
-    restrictor_area_fraction: float = 1.0  # both restrictors of the actuator keep this fraction of area
+    restrictor_area_fraction: float = 1.0  # both restriction blocks (every path) keep this fraction of area
     leakage_multiplier: float = 1.0  # on the actuator's internal and external leakage coefficients
     friction_multiplier: float = 1.0  # on the gear's viscous friction
     downlock_sensor_failed: bool = False  # reports "not locked" whatever the gear does
@@ -320,7 +320,7 @@ class FreefallSystem:
         fluid = self.fluid
         for gear in self.gears:
             for line in (gear.extend_line, gear.retract_line):
-                line.restriction.restrictor.area_fraction = gear.faults.restrictor_area_fraction
+                line.restriction.set_area_fraction(gear.faults.restrictor_area_fraction)
                 line.bind(fluid)
             gear.refill.bind(fluid)
             act = gear.actuator

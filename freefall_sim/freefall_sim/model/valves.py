@@ -139,6 +139,12 @@ class Restriction:
     cracking_pressure: float = 0.0  # Pa, one_way: drop at which the check valve starts to open
     full_open_pressure: float = 1.0  # Pa, one_way: drop at which it is fully open
 
+    def set_area_fraction(self, fraction: float) -> None:
+        """Keep ``fraction`` of every path's area (a clog: contamination narrows the whole block); bind after."""
+        self.restrictor.area_fraction = fraction
+        if self.parallel is not None:
+            self.parallel.area_fraction = fraction
+
     def bind(self, fluid: FluidState) -> None:
         """Precompute the constants for a fluid state."""
         self.restrictor.bind(fluid)
