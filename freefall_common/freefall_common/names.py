@@ -24,6 +24,7 @@ LOCK_EVENTS = "freefall/monitor/lock_events"
 REPORT = "freefall/monitor/report"
 INDICATION = "freefall/indication"
 HEARTBEAT = "freefall/heartbeat"
+MARKERS = "freefall/markers"
 
 # Services, as their node creates them.
 RESET = "~/reset"
@@ -44,6 +45,7 @@ TOPIC_TYPES: dict[str, str] = {
     REPORT: "freefall_interfaces/msg/ExtensionReport",
     INDICATION: "freefall_interfaces/msg/GearIndication",
     HEARTBEAT: "freefall_interfaces/msg/SimHeartbeat",
+    MARKERS: "visualization_msgs/msg/MarkerArray",
 }
 
 # How freefall_sim steps (its `mode` parameter): against the wall clock, back to back, or on request.

@@ -25,6 +25,7 @@ from rclpy.qos import QoSProfile
 from rclpy.serialization import deserialize_message, serialize_message
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import JointState
+from visualization_msgs.msg import MarkerArray
 
 from freefall_common import names
 from freefall_common.cockpit import GEAR_DATA_STALE, Light
@@ -73,6 +74,7 @@ RECORDED_TOPICS = {
     names.REPORT: ExtensionReport,
     names.INDICATION: GearIndication,
     names.HEARTBEAT: SimHeartbeat,
+    names.MARKERS: MarkerArray,
 }
 OWN_TOPICS = frozenset({names.LOCK_EVENTS, names.REPORT, names.INDICATION})  # only this node publishes them
 INDICATION_PERIOD = 0.1  # s (10 Hz), plus at every change

@@ -2,12 +2,17 @@
 
 from __future__ import annotations
 
+import math
+
 from builtin_interfaces.msg import Time
 from diagnostic_msgs.msg import DiagnosticStatus, KeyValue
+from geometry_msgs.msg import Point
 from sensor_msgs.msg import JointState
+from std_msgs.msg import ColorRGBA
+from visualization_msgs.msg import Marker, MarkerArray
 
 from freefall_common.flight import FIELD_NAMES, FlightCondition
-from freefall_common.gears import GEAR_IDS
+from freefall_common.gears import GEAR_IDS, GEARS, Gear, Phase, Swing
 from freefall_common.names import SIM_NODE
 from freefall_interfaces.msg import ActuatorHydraulics, GearState, HydraulicState, RigState
 from freefall_interfaces.msg import FlightCondition as FlightConditionMsg
@@ -15,6 +20,17 @@ from freefall_sim.model import GearOutputs
 from freefall_sim.rig_core import RigCore
 
 FRAME = "aircraft"
+MARKER_RATE = 30.0  # Hz of the rig's clock: the display rate of the gear markers
+# Display geometry only (frame `aircraft`, REP 103: x forward, y left, z up): where the pivots sit.
+NOSE_PIVOT_X = 10.5  # m ahead of the main gears' pivots (E-Jet-class wheelbase)
+MAIN_PIVOT_Y = 2.5  # m from the centreline (half the track)
+WHEEL_DIAMETER, WHEEL_WIDTH = 0.7, 0.25  # m, drawn size of each gear's wheel
+PHASE_COLOURS = {
+    Phase.UPLOCKED: ColorRGBA(r=0.55, g=0.55, b=0.6, a=1.0),
+    Phase.IN_TRANSIT: ColorRGBA(r=0.9, g=0.15, b=0.1, a=1.0),
+    Phase.DOWNLOCKED: ColorRGBA(r=0.1, g=0.75, b=0.2, a=1.0),
+}
+ACTUATOR_COLOUR = ColorRGBA(r=0.95, g=0.75, b=0.1, a=1.0)
 
 
 def flight_condition_msg(flight: FlightCondition, stamp: Time) -> FlightConditionMsg:
@@ -99,3 +115,51 @@ def status(name: str, level: bytes, message: str, values: dict[str, str]) -> Dia
         message=message,
         values=[KeyValue(key=k, value=v) for k, v in values.items()],
     )
+
+
+def _frame_point(gear: Gear, u: float, v: float) -> Point:
+    """A point of ``gear``'s swing plane (``u`` along the stowed gear, ``v`` square to it, up; m) in the
+    aircraft frame. A nose gear stows forward (+x); a main gear stows inboard."""
+    if gear.swing is Swing.LONGITUDINAL:
+        return Point(x=NOSE_PIVOT_X + u, y=0.0, z=v)
+    return Point(x=0.0, y=gear.side * (MAIN_PIVOT_Y - u), z=v)
+
+
+def gear_markers(core: RigCore, outputs: list[GearOutputs], stamp: Time) -> MarkerArray:
+    """Each gear drawn at its angle in frame ``aircraft``: leg (a line, coloured by phase), wheel and
+    actuator (barrel end on the structure to the rod end on the leg), as RViz and Foxglove's 3D panel show."""
+    markers = []
+    for index, (gear, out, model) in enumerate(zip(GEARS, outputs, core.simulation.system.gears)):
+        act = model.actuator
+        alpha = out.angle
+        leg_end = (model.body.length * math.cos(alpha), -model.body.length * math.sin(alpha))
+        phase = act.gear_attachment_angle - alpha
+        rod_end = (act.gear_attachment_radius * math.cos(phase), act.gear_attachment_radius * math.sin(phase))
+        colour = PHASE_COLOURS[out.phase]
+
+        def marker(
+            kind: int, number: int, colour: ColorRGBA = colour, ns: str = gear.gear_id, first: int = 3 * index
+        ) -> Marker:
+            m = Marker(ns=ns, id=first + number, type=kind, action=Marker.ADD, color=colour)
+            m.header.stamp, m.header.frame_id = stamp, FRAME
+            m.pose.orientation.w = 1.0
+            return m
+
+        leg = marker(Marker.LINE_LIST, 0)
+        leg.scale.x = 0.12
+        leg.points = [_frame_point(gear, 0.0, 0.0), _frame_point(gear, *leg_end)]
+        wheel = marker(Marker.CYLINDER, 1, ColorRGBA(r=0.1, g=0.1, b=0.1, a=1.0))
+        wheel.pose.position = _frame_point(gear, *leg_end)
+        # a cylinder's axis is its z: turn it onto the axle, square to the swing plane (y for the nose, x for a main)
+        half = math.sqrt(0.5)
+        if gear.swing is Swing.LONGITUDINAL:
+            wheel.pose.orientation.x, wheel.pose.orientation.w = half, half
+        else:
+            wheel.pose.orientation.y, wheel.pose.orientation.w = half, half
+        wheel.scale.x = wheel.scale.y = WHEEL_DIAMETER
+        wheel.scale.z = WHEEL_WIDTH
+        actuator = marker(Marker.LINE_LIST, 2, ACTUATOR_COLOUR)
+        actuator.scale.x = 0.06
+        actuator.points = [_frame_point(gear, act.structure_x, act.structure_y), _frame_point(gear, *rod_end)]
+        markers += [leg, wheel, actuator]
+    return MarkerArray(markers=markers)

@@ -39,6 +39,7 @@ from rclpy.parameter import Parameter
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import JointState
 from std_srvs.srv import Trigger
+from visualization_msgs.msg import MarkerArray
 
 from freefall_common import names
 from freefall_common.gears import GEAR_IDS
@@ -60,7 +61,7 @@ from freefall_common.stamps import seconds
 from freefall_interfaces.msg import FaultCommand, GearIndication, ReleaseCommand, RigState, SimHeartbeat
 from freefall_interfaces.msg import FlightCondition as FlightConditionMsg
 from freefall_interfaces.srv import Hold, Step
-from freefall_sim.messages import joint_state_msg, rig_state_msg, status
+from freefall_sim.messages import MARKER_RATE, gear_markers, joint_state_msg, rig_state_msg, status
 from freefall_sim.model import GearOutputs, ParameterError, cross_check, load_parameters
 from freefall_sim.model.extension import warm_up
 from freefall_sim.model.params import ParameterSet
@@ -93,6 +94,7 @@ FAST_MODE_YIELD = 1e-4  # s
 MONITOR_PATIENCE = 1.0  # s of wall time
 FAST_MODE_WAIT = 1e-3  # s of wall time between looks at the monitor's progress
 HEARTBEAT_PERIOD = 0.1  # s of wall time
+MARKER_PERIOD_NS = round(1e9 / MARKER_RATE)  # ns of the rig's clock between gear markers
 REAL_TIME_FACTOR = ("real_time_factor", 1.0, 0.01, 100.0, "1")  # name, default, range, unit (changes at run time)
 # The tick topics a recording monitor must have subscribed before fast mode's first tick (wait_for_monitor).
 TICK_TOPICS = (names.RIG_STATE, names.JOINT_STATES, names.CLOCK)
@@ -167,6 +169,8 @@ class SimNode(Node):
         self._diag_pub = self.create_publisher(DiagnosticArray, names.DIAGNOSTICS, QOS_DEPTH)
         self._heartbeat_pub = self.create_publisher(SimHeartbeat, names.HEARTBEAT, QOS_DEPTH)
         self._clock_pub = self.create_publisher(Clock, names.CLOCK, depth) if self.mode != names.REALTIME else None
+        self._marker_pub = self.create_publisher(MarkerArray, names.MARKERS, QOS_DEPTH)
+        self._markers_due = 0  # ns of the rig's clock: the next gear markers are drawn at this stamp or after
         self.create_subscription(ReleaseCommand, names.CMD_RELEASE, self._on_release, QOS_DEPTH)
         self.create_subscription(FlightConditionMsg, names.CMD_FLIGHT_CONDITION, self._on_flight_condition, QOS_DEPTH)
         self.create_subscription(FaultCommand, names.CMD_FAULT, self._on_fault, QOS_DEPTH)
@@ -501,6 +505,10 @@ class SimNode(Node):
         state = rig_state_msg(self.core, outputs, stamp, self.session_id, self._release_stamps)
         self._state_pub.publish(state)
         self._joint_pub.publish(joint_state_msg(state, outputs))
+        now = stamp.sec * 1_000_000_000 + stamp.nanosec
+        if now >= self._markers_due or now < self._markers_due - MARKER_PERIOD_NS:  # (or the clock went back)
+            self._markers_due = now + MARKER_PERIOD_NS
+            self._marker_pub.publish(gear_markers(self.core, outputs, stamp))
 
     # ----- diagnostics ----------------------------------------------------------------------------
     def _publish_diagnostics(self, extra: DiagnosticStatus | None = None) -> None:

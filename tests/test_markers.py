@@ -1,0 +1,70 @@
+"""The gear markers (``/freefall/markers``): drawn where the model says the gear and its actuator are, and
+recorded at their display rate."""
+
+import dataclasses
+import math
+
+import pytest
+from builtin_interfaces.msg import Time
+
+from freefall_common import names
+from freefall_common.gears import GEAR_IDS, GEARS, Phase, Swing
+from freefall_sim.messages import FRAME, MARKER_RATE, PHASE_COLOURS, gear_markers
+from freefall_sim.model import load_nominal
+from freefall_sim.rig_core import RigCore
+
+
+def distance(a, b) -> float:
+    return math.dist((a.x, a.y, a.z), (b.x, b.y, b.z))
+
+
+@pytest.mark.parametrize("alpha", [0.0, 0.4, 1.0, math.pi / 2])
+def test_markers_draw_each_leg_and_actuator_where_the_model_has_them(alpha):
+    core = RigCore(load_nominal(), 0.01)
+    outputs = [dataclasses.replace(out, angle=alpha) for out in core.outputs()]  # drawn at the angle given
+    stamp = Time(sec=12, nanosec=5)
+    drawn = gear_markers(core, outputs, stamp)
+    assert len(drawn.markers) == 3 * len(GEARS)
+    for index, (gear, model) in enumerate(zip(GEARS, core.simulation.system.gears)):
+        leg, wheel, actuator = drawn.markers[3 * index : 3 * index + 3]
+        assert {m.header.frame_id for m in (leg, wheel, actuator)} == {FRAME}
+        assert leg.header.stamp == stamp
+        pivot, foot = leg.points
+        assert distance(pivot, foot) == pytest.approx(model.body.length, rel=1e-12)
+        # the leg swings down from stowed: forward for the nose gear, inboard for a main gear
+        assert foot.z - pivot.z == pytest.approx(-model.body.length * math.sin(alpha), abs=1e-12)
+        along = foot.x - pivot.x if gear.swing is Swing.LONGITUDINAL else -gear.side * (foot.y - pivot.y)
+        assert along == pytest.approx(model.body.length * math.cos(alpha), abs=1e-12)
+        assert distance(wheel.pose.position, foot) == 0.0
+        # the actuator as drawn is as long as the model's actuator at that angle
+        assert distance(*actuator.points) == pytest.approx(model.actuator.length_and_arm(alpha)[0], rel=1e-12)
+        assert leg.color == PHASE_COLOURS[Phase.UPLOCKED]
+    # the main gears mirror each other about the centreline
+    left, right = drawn.markers[3:6], drawn.markers[6:9]
+    for a, b in zip(left[0].points + left[2].points, right[0].points + right[2].points):
+        assert (a.x, a.y, a.z) == pytest.approx((b.x, -b.y, b.z))
+
+
+def test_a_recording_holds_the_markers_at_their_display_rate_ending_down_and_locked(rig_factory):
+    from freefall_monitor.reading import read_messages
+    from freefall_rig.client import stamp_seconds
+
+    rig = rig_factory("fast")
+    rig.release()
+    rig.wait_report()
+    bag = rig.bag
+    rig.stop()
+    drawn = [msg for _, _, msg in read_messages(bag, {names.MARKERS})]
+    states = [msg for _, _, msg in read_messages(bag, {names.RIG_STATE})]
+    stamps = [stamp_seconds(m.markers[0].header.stamp) for m in drawn]
+    duration = stamp_seconds(states[-1].header.stamp) - stamp_seconds(states[0].header.stamp)
+    tick = 0.01  # s, the sim's default tick: markers go out on the first tick at or after their due time
+    gaps = [b - a for a, b in zip(stamps, stamps[1:])]
+    assert all(1.0 / MARKER_RATE - 1e-9 <= gap <= 1.0 / MARKER_RATE + tick + 1e-9 for gap in gaps)
+    assert len(drawn) >= 0.95 * duration / (1.0 / MARKER_RATE + tick)  # from the first tick to the last
+    last = drawn[-1].markers
+    for index, gear_id in enumerate(GEAR_IDS):
+        assert last[3 * index].ns == gear_id
+        pivot, foot = last[3 * index].points
+        assert foot.z < pivot.z - 1.0  # hanging down
+        assert last[3 * index].color.g > last[3 * index].color.r  # green: down-locked
