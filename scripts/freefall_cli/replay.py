@@ -29,7 +29,11 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         "--plot", metavar="DIR", help="write PNG plots (angles, velocities, energies with limits, pressures)"
     )
     p.set_defaults(handler=run_replay)
-    b = subparsers.add_parser("bag", help="bag info / recover", description="Inspect or repair a recording.")
+    b = subparsers.add_parser(
+        "bag",
+        help="bag info / recover / play / export",
+        description="Inspect, repair, play back or export a recording.",
+    )
     sub = b.add_subparsers(dest="bag_command", metavar="ACTION", required=True)
     info = sub.add_parser("info", help="topics, counts, duration, storage, damage (exit 1 if any)")
     info.add_argument("bag", metavar="BAG")
@@ -40,6 +44,23 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     )
     recover.add_argument("bag", metavar="BAG")
     recover.set_defaults(handler=run_recover)
+    play = sub.add_parser(
+        "play",
+        help="publish a recording back onto its topics with its original timing (as ros2 bag play)",
+        description="Publish every recorded message as recorded (CDR bytes, recorded QoS) at its recorded time "
+        "scaled by --rate, on ROS_DOMAIN_ID (freefall exec and your own nodes share it). Ctrl-C stops.",
+    )
+    play.add_argument("bag", metavar="BAG")
+    play.add_argument("--rate", type=float, default=1.0, help="speed factor (2 = twice as fast), [0.01, 1000]")
+    play.add_argument("--loop", action="store_true", help="start over at the end, until stopped")
+    play.add_argument("--start", type=float, default=0.0, metavar="S", help="skip the first S seconds")
+    play.add_argument("--topics", nargs="+", default=[], metavar="T", help="only these topics")
+    play.add_argument("--clock", action="store_true", help="publish /clock from the recording's time (100 Hz)")
+    play.set_defaults(handler=run_play)
+    export = sub.add_parser("export", help="one CSV per topic, flattened fields, units in the header")
+    export.add_argument("bag", metavar="BAG")
+    export.add_argument("--csv", metavar="DIR", required=True, help="directory for the CSV files")
+    export.set_defaults(handler=run_export)
 
 
 def _existing(path: str) -> Path:
@@ -201,3 +222,77 @@ def run_recover(args: argparse.Namespace) -> int:
         lost = damage.get("count")
         print(f"  {'repaired' if lost == 0 else 'lost'}: {damage['file']}: {damage['what']}")
     return 0
+
+
+def run_export(args: argparse.Namespace) -> int:
+    """Write the CSVs; 1 when the recording is damaged (every readable message is still written)."""
+    from rosbags.rosbag2 import ReaderError
+
+    from freefall_cli.common import output_dir
+    from freefall_monitor.export import export_csv
+    from freefall_monitor.reading import RecordingError
+
+    bag = _existing(args.bag)
+    out = output_dir(args.csv, "--csv")
+    try:
+        written, scan = export_csv(bag, out)
+    except (RecordingError, ReaderError, OSError) as err:
+        raise _readable(err, bag) from None
+    for topic, path in sorted(written.items()):
+        print(f"{topic:<34} {path}")
+    for damage in scan.damage:
+        print(f"DAMAGED: {damage.describe()} (not in the CSV)")
+    return 1 if scan.damage or scan.incomplete else 0
+
+
+def run_play(args: argparse.Namespace) -> int:
+    """Play the recording; 0 when it played to its end (or was stopped), 1 when it is damaged."""
+    import signal
+    import threading
+    import time
+
+    import rclpy
+    from rosbags.rosbag2 import ReaderError
+
+    from freefall_monitor.player import DISCOVERY_WAIT, BagPlayer, PlayError, load_messages
+    from freefall_monitor.reading import RecordingError
+
+    bag = _existing(args.bag)
+    if not 0.0 <= args.start <= 1e6:
+        raise CliError(f"--start {args.start:g}: allowed [0, 1e6] s")
+    if not 0.01 <= args.rate <= 1000.0:
+        raise CliError(f"--rate {args.rate:g}: allowed [0.01, 1000]")
+    try:
+        found, scan = load_messages(bag, args.topics, args.start)
+    except PlayError as err:
+        raise CliError(str(err)) from None
+    except (RecordingError, ReaderError, OSError) as err:
+        raise _readable(err, bag) from None
+    for damage in scan.damage:
+        print(f"DAMAGED: {damage.describe()} (not played)", flush=True)
+    stop = threading.Event()
+    previous = {sig: signal.signal(sig, lambda *_: stop.set()) for sig in (signal.SIGINT, signal.SIGTERM)}
+    rclpy.init(signal_handler_options=rclpy.SignalHandlerOptions.NO)
+    node = rclpy.create_node("freefall_bag_play")
+    try:
+        try:
+            player = BagPlayer(node, bag, found, args.rate, args.clock)
+        except PlayError as err:
+            raise CliError(str(err)) from None
+        span = (found[-1].log_time_ns - found[0].log_time_ns) * 1e-9
+        print(f"playing {bag}: {len(found)} messages, {span:.2f} s recorded, rate {args.rate:g}", flush=True)
+        stop.wait(DISCOVERY_WAIT)  # let subscribers match the publishers before the first message
+        began, loops, sent = time.monotonic(), 0, 0
+        while not stop.is_set():
+            sent += player.play_once(stop)
+            loops += 1
+            if not args.loop:
+                break
+        print(f"played {sent} messages in {loops} pass(es), {time.monotonic() - began:.2f} s", flush=True)
+        stop.wait(DISCOVERY_WAIT)  # the last messages reach late or slow subscribers before the publishers go
+    finally:
+        node.destroy_node()
+        rclpy.try_shutdown()
+        for sig, handler in previous.items():
+            signal.signal(sig, handler)
+    return 1 if scan.damage or scan.incomplete else 0

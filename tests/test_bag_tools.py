@@ -1,0 +1,114 @@
+"""``freefall bag play`` and ``freefall bag export`` on a recorded extension."""
+
+import csv
+import math
+import os
+import re
+import subprocess
+import sys
+
+import pytest
+
+from freefall_common import names
+from freefall_common.gears import GEAR_IDS
+from freefall_monitor.reading import bag_info, read_messages
+from freefall_rig.client import RigClient
+from freefall_rig.launching import node_executable
+
+MONITOR = node_executable(*names.EXECUTABLES["monitor"])
+SIM_TOPICS = [names.RIG_STATE, names.JOINT_STATES, names.CLOCK, names.HEARTBEAT, names.CMD_RELEASE]
+
+
+@pytest.fixture(scope="module")
+def recording(tmp_path_factory):
+    """A nominal extension recorded by a fast rig (module-wide: it takes a few seconds)."""
+    from freefall_rig.rig import Rig
+
+    work = tmp_path_factory.mktemp("recording")
+    with Rig("fast", bag_dir=work / "bag") as rig:
+        rig.release()
+        report = rig.wait_report()
+        bag = rig.bag
+    return bag, report
+
+
+def freefall(*argv: str, timeout: float = 120.0, env: dict | None = None) -> subprocess.CompletedProcess[str]:
+    return subprocess.run(
+        [sys.executable, "-m", "freefall_cli", *argv],
+        capture_output=True,
+        text=True,
+        timeout=timeout,
+        env={**os.environ, **(env or {})},
+    )
+
+
+def test_export_writes_one_csv_per_topic_with_units_and_every_message(recording, tmp_path):
+    bag, _ = recording
+    result = freefall("bag", "export", str(bag), "--csv", str(tmp_path / "csv"))
+    assert result.returncode == 0, result.stderr
+    info = bag_info(bag)
+    files = {p.name: p for p in (tmp_path / "csv").glob("*.csv")}
+    assert set(files) == {t.strip("/").replace("/", "__") + ".csv" for t in info["topics"]}
+    with files["freefall__state.csv"].open() as handle:
+        rows = list(csv.reader(handle))
+    header, body = rows[0], rows[1:]
+    assert len(body) == info["topics"]["/" + names.RIG_STATE]["count"]
+    for column in (
+        "log_time (s)",
+        "gears[0].angle (rad)",
+        "gears[2].angular_velocity (rad/s)",
+        "gears[1].kinetic_energy (J)",
+        "hydraulics.actuators[0].extend_chamber_pressure (Pa)",
+        "flight_condition.true_airspeed (m/s)",
+        "header.stamp.sec (s)",
+        "gears[0].gear_id",
+    ):
+        assert column in header, column
+    # the values are the recorded ones
+    states = [msg for _, _, msg in read_messages(bag, {names.RIG_STATE})]
+    angle = header.index("gears[0].angle (rad)")
+    assert [float(row[angle]) for row in body] == [s.gears[0].angle for s in states]
+    assert float(body[-1][angle]) == pytest.approx(math.pi / 2)
+    with files["joint_states.csv"].open() as handle:
+        assert "position[1] (rad)" in next(csv.reader(handle))
+
+
+def test_play_feeds_a_fresh_monitor_to_the_recorded_verdict_at_four_times_the_speed(
+    recording, node_process, ros_domain, tmp_path
+):
+    bag, recorded = recording
+    monitor = node_process(
+        [str(MONITOR), "--ros-args", "-p", "record:=false", "-p", "use_sim_time:=true", "-p", f"bag_dir:={tmp_path}"],
+        name="monitor",
+    )
+    with RigClient(ros_domain) as client:
+        client.wait_for(lambda: client.node.count_publishers(names.INDICATION) > 0, 20, "freefall_monitor")
+        # the sim's topics only: the recorded verdict must come from the fresh monitor, not from the bag
+        result = freefall("bag", "play", str(bag), "--rate", "4", "--topics", *SIM_TOPICS, timeout=60)
+        assert result.returncode == 0, result.stderr
+        client.wait_for(lambda: client.reports, 20, "the fresh monitor's report")
+        fresh = client.reports[-1]
+    assert monitor.is_running()
+    assert fresh.passed == recorded.passed
+    assert list(fresh.failed_gear_ids) == list(recorded.failed_gear_ids)
+    # the same extension: per-gear times and energies as recorded (the sim's own lock, replayed)
+    fresh_events = {e.gear_id: (e.extension_time, e.kinetic_energy_at_lock) for e in fresh.events}
+    assert set(fresh_events) == set(GEAR_IDS)
+    assert fresh_events == {e.gear_id: (e.extension_time, e.kinetic_energy_at_lock) for e in recorded.events}
+    assert fresh.summary == recorded.summary
+    played = re.search(r"played (\d+) messages in 1 pass\(es\), ([\d.]+) s", result.stdout)
+    assert played, result.stdout
+    span = bag_info(bag)["duration"]
+    assert float(played[2]) == pytest.approx(span / 4, abs=0.5)  # a quarter of the recorded time
+    topics = bag_info(bag)["topics"]
+    assert int(played[1]) == sum(topics["/" + t]["count"] for t in SIM_TOPICS if "/" + t in topics)
+
+
+def test_play_refuses_bad_options_and_recordings_naming_them(recording, tmp_path):
+    bag, _ = recording
+    result = freefall("bag", "play", str(bag), "--rate", "0")
+    assert result.returncode == 2 and "--rate 0: allowed [0.01, 1000]" in result.stderr
+    result = freefall("bag", "play", str(tmp_path / "none"))
+    assert result.returncode == 2 and "no such" in result.stderr
+    result = freefall("bag", "play", str(bag), "--topics", "/no/such/topic")
+    assert result.returncode == 2 and "/no/such/topic" in result.stderr
