@@ -19,8 +19,8 @@ ready="$venv/.freefall-ready"
 python=${FREEFALL_PYTHON:-python3}
 requirements="$root/setup/requirements.txt"
 constraints=${FREEFALL_CONSTRAINTS:-$root/setup/constraints.txt}
-packages=(freefall_interfaces freefall_common freefall_sim freefall_monitor freefall_studies freefall_rig)
-nsteps=7
+packages=(freefall_interfaces freefall_common freefall_sim freefall_monitor freefall_studies freefall_rig freefall_console)
+nsteps=8
 stepno=0
 
 say() { printf 'freefall setup: %s\n' "$*" >&2; }
@@ -37,14 +37,18 @@ fail() {
   exit 1
 }
 
-# run STEP_NAME HINT CMD...: run CMD with its output in the step's log; fail with HINT on error.
+# run STEP_NAME HINT CMD...: run CMD with its output in the step's log, showing the step and its time; fail with
+# HINT on error. Steps with nothing to do are skipped silently, so an up-to-date rig sets up quietly.
 run() {
-  local name=$1 hint=$2 log
+  local name=$1 hint=$2 log began
   shift 2
   log="$logdir/$(printf '%s' "$name" | tr ' /' '__').log"
+  began=$SECONDS
+  printf 'freefall setup: step %d/%d: %s ...\n' "$stepno" "$nsteps" "$name" >&2
   if ! "$@" >"$log" 2>&1; then
     fail "$name" "$log" "$hint"
   fi
+  printf 'freefall setup: step %d/%d: %s done (%d s)\n' "$stepno" "$nsteps" "$name" $((SECONDS - began)) >&2
 }
 
 hash_of() { sha256sum | cut -c1-64; }
@@ -162,12 +166,28 @@ fi
 # --- 6. check the environment ---------------------------------------------------------------
 stepno=6
 run "check environment" "the build did not produce importable packages: delete ros_ws/build ros_ws/install and run setup again." \
-  bash -c ". '$root/setup/env.sh' && cd / && python -c 'import rclpy, rosbags, scipy, freefall_interfaces.msg, freefall_common, freefall_sim, freefall_monitor, freefall_studies, freefall_rig'"
+  bash -c ". '$root/setup/env.sh' && cd / && python -c 'import rclpy, rosbags, scipy, freefall_interfaces.msg, freefall_common, freefall_sim, freefall_monitor, freefall_studies, freefall_rig, freefall_console'"
 
 # --- 7. compile the model ------------------------------------------------------------------
 # One short offline run fills the numba cache (.cache/numba), so that no node or test pays the ~10 s compile.
 stepno=7
 run "compile the model" "the model's kernels did not compile: read the numba error above." \
   bash -c ". '$root/setup/env.sh' && cd / && python -c 'from freefall_sim.model.extension import warm_up; warm_up()'"
+
+# --- 8. a browser for the console's test ------------------------------------------------------------
+# tests/test_console.py drives the operator console in headless Chromium. Installed here where setup can (root
+# and apt); FREEFALL_REQUIRE_BROWSER=1 (CI) makes its absence an error instead of a skipped test.
+stepno=8
+if ! command -v chromium >/dev/null 2>&1 || ! command -v chromedriver >/dev/null 2>&1; then
+  if [ "$(id -u)" = 0 ] && command -v apt-get >/dev/null 2>&1; then
+    run "install chromium for the console test" "apt could not install chromium and chromium-driver; install them, then run setup again." \
+      bash -c 'export DEBIAN_FRONTEND=noninteractive; apt-get install -y --no-install-recommends chromium chromium-driver ||
+               { apt-get update && apt-get install -y --no-install-recommends chromium chromium-driver; }'
+  elif [ "${FREEFALL_REQUIRE_BROWSER:-0}" = 1 ]; then
+    fail "find chromium" "" "install chromium and chromium-driver (apt install chromium chromium-driver), then run setup again."
+  else
+    say "the console's browser test needs chromium and chromium-driver (apt install chromium chromium-driver); without them it is skipped."
+  fi
+fi
 
 echo "$src_hash" >"$ready"

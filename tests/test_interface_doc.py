@@ -35,6 +35,8 @@ def doc_tables() -> dict[str, list[list[str]]]:
         if line.startswith("### "):
             heading = line[4:].strip()
             tables[heading] = []
+        elif line.startswith("## "):
+            heading = None  # a new section: its tables belong to no ### heading above
         elif heading and line.startswith("|") and not re.fullmatch(r"\|[\s:|-]+\|", line):
             tables[heading].append([cell.strip().replace("`", "") for cell in line.strip().strip("|").split("|")])
     return {heading: rows[1:] for heading, rows in tables.items()}  # without the header row

@@ -26,6 +26,8 @@ SYSTEM_KEYS = {
     "rosbags": "python3-rosbags-pip",
     "mcap": "mcap-ros2-support",  # the key's pip package brings the mcap library
     "catkin_pkg": "python3-catkin-pkg-modules",
+    "tornado": "python3-tornado",
+    "selenium": "python3-selenium",
 }
 # Imports without a rosdep key: the package.xml must say so in a comment naming them.
 KEYLESS = ("dask", "distributed")

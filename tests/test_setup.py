@@ -31,7 +31,7 @@ def test_broken_pin_names_the_step_and_blocks_the_cli(tmp_path):
     root = sandbox(tmp_path, "numpy\n", "numpy==0.0.0.999\n")
     result = run(root, "setup/setup.sh")
     assert result.returncode != 0
-    assert "step 3/7 'install Python packages' FAILED" in result.stderr
+    assert "step 3/8 'install Python packages' FAILED" in result.stderr
     assert "numpy" in result.stderr  # pip's own words about the pin are shown
     assert "what to do:" in result.stderr
     assert not (root / ".venv" / ".freefall-ready").exists()
@@ -46,7 +46,7 @@ def test_unusable_python_names_the_first_step(tmp_path):
     root = sandbox(tmp_path, "numpy\n", "numpy==2.0.0\n")
     result = run(root, "setup/setup.sh", FREEFALL_PYTHON=str(tmp_path / "no-such-python"))
     assert result.returncode != 0
-    assert "step 1/7 'find Python' FAILED" in result.stderr
+    assert "step 1/8 'find Python' FAILED" in result.stderr
     assert "FREEFALL_PYTHON" in result.stderr
     assert not (root / ".venv").exists()
 
@@ -62,7 +62,7 @@ def test_missing_build_tools_are_named_with_their_apt_packages(tmp_path):
                 (bin_dir / tool.name).symlink_to(tool)
     result = run(root, "setup/setup.sh", PATH=str(bin_dir), FREEFALL_PYTHON=shutil.which("python3"))
     assert result.returncode != 0
-    assert "step 1/7 'check prerequisites' FAILED" in result.stderr
+    assert "step 1/8 'check prerequisites' FAILED" in result.stderr
     assert "cmake (apt install cmake)" in result.stderr
     assert "a C++ compiler (apt install g++)" in result.stderr
     assert "venv" not in result.stderr.split("what to do:")[1]  # what is there is not named

@@ -11,6 +11,7 @@ from __future__ import annotations
 
 SIM_NODE = "freefall_sim"
 MONITOR_NODE = "freefall_monitor"
+CONSOLE_NODE = "freefall_console"
 
 # Topics.
 JOINT_STATES = "joint_states"
@@ -54,6 +55,8 @@ MODES: tuple[str, ...] = (REALTIME, FAST, LOCKSTEP)
 
 # The nodes' executables as (package, executable): what `ros2 run` and `freefall node sim|monitor` start.
 EXECUTABLES: dict[str, tuple[str, str]] = {"sim": (SIM_NODE, "sim_node"), "monitor": (MONITOR_NODE, "monitor_node")}
+# The operator console (not one of the rig's two nodes: `freefall console` starts it beside them).
+CONSOLE_EXECUTABLE: tuple[str, str] = (CONSOLE_NODE, "console_node")
 
 
 def service_of(node: str, private: str) -> str:

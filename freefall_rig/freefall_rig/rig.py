@@ -243,6 +243,15 @@ class Rig:
 
     # ----- commands ---------------------------------------------------------------------------------
     @property
+    def domain_id(self) -> int:
+        """The ROS domain the rig runs on (its leased one, or the one it was given)."""
+        if self._lease is not None:
+            return self._lease.domain_id
+        if self.domain is None:
+            raise RigError("the rig is not started")
+        return self.domain
+
+    @property
     def sim_time(self) -> float:
         """Stamp (s) of the latest state: sim time in fast/lockstep, the node clock in realtime."""
         return stamp_seconds(self.client.latest().header.stamp)

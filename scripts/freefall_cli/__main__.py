@@ -5,11 +5,11 @@ from __future__ import annotations
 import argparse
 import sys
 
-from freefall_cli import bench, doctor, node, optimize, process, replay, rig, simulate, sweep
+from freefall_cli import bench, console, doctor, node, optimize, process, replay, rig, simulate, sweep
 from freefall_cli.common import CliError
 
 # Each module adds its subcommands with register(subparsers); a subcommand's handler returns the exit status.
-COMMANDS = (doctor, process, node, rig, simulate, replay, optimize, sweep, bench)
+COMMANDS = (doctor, process, node, rig, console, simulate, replay, optimize, sweep, bench)
 
 
 def build_parser() -> argparse.ArgumentParser:

@@ -1,0 +1,1 @@
+"""The freefall rig's operator console."""
