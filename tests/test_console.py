@@ -90,8 +90,14 @@ def socket_status(url: str, origin: str) -> int:
     return asyncio.run(attempt())
 
 
+def state(url: str) -> dict:
+    with urllib.request.urlopen(url + "api/state", timeout=10) as response:
+        return json.loads(response.read())
+
+
 def test_console_listens_on_loopback_only_and_obeys_only_its_own_page(console):
     url, process, rig = console
+    rig.client.wait_for(lambda: state(url)["sim_listening"], 20, "the sim to hear the console's commands")
     port = int(url.rstrip("/").rsplit(":", 1)[1])
     listening = [c.laddr for c in psutil.Process(process.pid).net_connections("inet") if c.status == psutil.CONN_LISTEN]
     assert listening and all(addr.ip == "127.0.0.1" for addr in listening)
@@ -146,6 +152,7 @@ def test_an_operator_extends_the_gear_and_injects_a_fault_in_a_browser(console, 
     browser.get(url)
     wait(browser, lambda d: d.find_element("id", "link").text == "connected", "the socket")
     wait(browser, lambda d: lights(d) == ["OFF", "OFF", "OFF"], "three gear lights, up and locked")
+    wait(browser, lambda d: d.find_element("id", "pull-all").is_enabled(), "the handle, once the sim listens")
 
     browser.find_element("id", "pull-all").click()
     wait(browser, lambda d: lights(d) == ["RED", "RED", "RED"], "all gears in transit (red)")

@@ -39,6 +39,7 @@ OUTCOMES = {
     ExtensionReport.INTERRUPTED: "INTERRUPTED",
     ExtensionReport.NOT_JUDGED: "NOT_JUDGED",
 }
+COMMAND_TOPICS = (names.CMD_RELEASE, names.CMD_FLIGHT_CONDITION, names.CMD_FAULT)
 STATE_DEPTH = 2000  # a fast sim's bursts: the console keeps only the newest, but must not stall the publisher
 EVENTS_KEPT = 30  # lock events shown
 Reply = Callable[[bool, str], None]
@@ -115,12 +116,26 @@ class ConsoleBridge(Node):
         with self._lock:
             self._events.append(msg)
 
+    def sim_listens(self, topic: str) -> bool:
+        """Whether this namespace's freefall_sim subscribes to ``topic`` (a command sent before would be lost)."""
+        resolved = self.resolve_topic_name(topic)
+        return any(
+            info.node_name == names.SIM_NODE and info.node_namespace == self.get_namespace()
+            for info in self.get_subscriptions_info_by_topic(resolved)
+        )
+
     def snapshot(self) -> dict[str, Any]:
         """The rig now, as plain data (SI units)."""
         with self._lock:
             state, indication, report = self._state, self._indication, self._report
             events, age, recording = list(self._events), time.monotonic() - self._state_wall, self._recording
-        out: dict[str, Any] = {"state": None, "indication": None, "report": None, "recording": recording}
+        out: dict[str, Any] = {
+            "state": None,
+            "indication": None,
+            "report": None,
+            "recording": recording,
+            "sim_listening": all(self.sim_listens(t) for t in COMMAND_TOPICS),
+        }
         releases = []
         if state is not None:
             releases = [stamp_seconds(g.release_time) for g in state.gears if stamp_seconds(g.release_time) > 0]
@@ -194,6 +209,12 @@ class ConsoleBridge(Node):
         }
         if op not in handlers:
             raise CommandError(f"op {op!r}: allowed {', '.join(handlers)}")
+        topic = {"release": names.CMD_RELEASE, "flight": names.CMD_FLIGHT_CONDITION, "fault": names.CMD_FAULT}.get(op)
+        if topic is not None and not self.sim_listens(topic):
+            raise CommandError(
+                f"{op}: {names.SIM_NODE} does not listen on {self.resolve_topic_name(topic)} (yet): is the rig running "
+                "in this console's namespace and ROS domain?"
+            )
         handlers[op](command, reply)
 
     def _do_release(self, command: dict[str, Any], reply: Reply) -> None:

@@ -135,6 +135,9 @@ function update(snapshot) {
     row.title = e.detail;
   });
   $("recording").textContent = snapshot.recording ? "recording to " + snapshot.recording : "";
+  // commands sent before the sim listens would be lost: the controls wait for it
+  document.querySelectorAll("#pull-all, #pull-one button, #flight-apply, #fault-inject, #fault-clear")
+    .forEach((b) => { b.disabled = !snapshot.sim_listening; b.title = snapshot.sim_listening ? "" : "the sim is not listening"; });
   drawAll();
 }
 
