@@ -112,3 +112,15 @@ def test_play_refuses_bad_options_and_recordings_naming_them(recording, tmp_path
     assert result.returncode == 2 and "no such" in result.stderr
     result = freefall("bag", "play", str(bag), "--topics", "/no/such/topic")
     assert result.returncode == 2 and "/no/such/topic" in result.stderr
+
+
+def test_rig_keeps_its_plots_and_logs_in_the_bag_it_was_given(tmp_path):
+    bag = tmp_path / "out" / "mybag"
+    result = freefall("rig", "--bag", str(bag), timeout=180)
+    assert result.returncode == 0, result.stderr
+    assert [p.name for p in (tmp_path / "out").iterdir()] == ["mybag"]  # nothing beside it
+    assert {p.name for p in (bag / "plots").iterdir()} >= {"summary.png", "angles.png", "kinetic_energy.png"}
+    assert {p.name for p in (bag / "logs").iterdir()} == {"sim.log", "monitor.log"}
+    assert bag_info(bag)["topics"]["/" + names.REPORT]["count"] == 1  # still one readable recording
+    replayed = freefall("replay", str(bag), "--json")
+    assert replayed.returncode == 0 and '"passed": true' in replayed.stdout

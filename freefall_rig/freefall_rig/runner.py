@@ -88,8 +88,10 @@ def run_scenario(
     in_process: bool = False,
     namespace: str = "",
     domain: int | None = None,
+    log_dir: Path | None = None,
 ) -> ScenarioResult:
-    """Start the rig, play the timeline, wait for the reports, stop the rig (the bag is closed on return)."""
+    """Start the rig, play the timeline, wait for the reports, stop the rig (the bag is closed on return); the
+    nodes' logs go to ``log_dir`` (default: beside the bag)."""
     mode = mode or scenario.mode
     limits = monitor_parameters(scenario)
     with Rig(
@@ -100,6 +102,7 @@ def run_scenario(
         in_process=in_process,
         namespace=namespace,
         domain=domain,
+        log_dir=log_dir,
     ) as rig:
         result = ScenarioResult(scenario, mode, rig.bag)
         # Commands are stamped for their time and sent at once; each must reach the sim before it is due, or

@@ -125,8 +125,9 @@ def replay_document(bag: Path) -> tuple[dict, Replay]:
 
 
 def plot_recording(bag: Path, result: Replay, out_dir: Path, title_suffix: str = "") -> list[Path]:
-    """The replay plots of a recording's last extension, time from its first release, with the recorded limits."""
-    from freefall_cli.plots import plot_series
+    """The replay plots of a recording's last extension, time from its first release, with the recorded limits,
+    and its summary figure (``summary.png``: angle, energy, pressure and the verdict table)."""
+    from freefall_cli.plots import VerdictRow, limits_text, plot_series, plot_summary
     from freefall_common.gears import DEFAULT_LIMITS
     from freefall_monitor.replay import recorded_limits
 
@@ -135,13 +136,27 @@ def plot_recording(bag: Path, result: Replay, out_dir: Path, title_suffix: str =
     series = dict(result.series)
     series["time"] = [t - origin for t in series["time"]]
     limits = recorded_limits(bag) or DEFAULT_LIMITS
-    return plot_series(
-        series,
-        out_dir,
-        title_suffix=title_suffix,
-        lock_times={v.gear_id: v.lock_time - origin for v in report.verdicts if v.locked},
-        energy_limits={g: (lim.lock_energy_min, lim.lock_energy_max) for g, lim in limits.items()},
+    locks = {v.gear_id: v.lock_time - origin for v in report.verdicts if v.lock_time is not None}
+    bands = {g: (lim.lock_energy_min, lim.lock_energy_max) for g, lim in limits.items()}
+    plots = plot_series(series, out_dir, title_suffix=title_suffix, lock_times=locks, energy_limits=bands)
+    rows = [
+        VerdictRow(
+            v.gear_id,
+            v.locked,
+            v.extension_time if v.locked else None,
+            v.kinetic_energy_at_lock if v.locked else None,
+            limits_text(limits[v.gear_id]),
+            v.time_ok and v.energy_ok,
+        )
+        for v in report.verdicts
+    ]
+    damaged = bool(result.damage or result.incomplete)
+    verdict = ("PASS" if report.passed else "FAIL") + (" (damaged recording)" if damaged else "")
+    title = "Emergency extension" + title_suffix
+    plots.append(
+        plot_summary(series, out_dir, rows, verdict=verdict, energy_limits=bands, lock_times=locks, title=title)
     )
+    return plots
 
 
 def run_replay(args: argparse.Namespace) -> int:

@@ -4,7 +4,9 @@ from __future__ import annotations
 
 import argparse
 import json
+import shutil
 import sys
+import tempfile
 from datetime import datetime
 from pathlib import Path
 
@@ -47,11 +49,14 @@ def run(args: argparse.Namespace) -> int:
         scenario = load_scenario(path)
     except ScenarioError as err:
         raise CliError(str(err)) from None
+    staging = None  # --bag DIR: the nodes' logs wait here while the recorder owns DIR, then move into DIR/logs
     if args.bag:
         bag = Path(args.bag)
         if bag.exists():
             raise CliError(f"--bag {bag}: exists already; give a new directory")
-        out_dir = output_dir(bag.parent, "--bag")
+        output_dir(bag.parent, "--bag")
+        out_dir = bag  # plots and logs beside the bag's own files: DIR/plots, DIR/logs
+        staging = Path(tempfile.mkdtemp(prefix="freefall-logs-"))
     else:
         out_dir = repo_root() / "runs" / f"{scenario.name}_{datetime.now().strftime('%Y%m%d-%H%M%S')}"
         bag = out_dir / "bag"
@@ -59,9 +64,14 @@ def run(args: argparse.Namespace) -> int:
     if not args.json:
         print(f"scenario {scenario.name} ({mode} mode): {scenario.description}", flush=True)
     try:
-        result = run_scenario(scenario, mode=mode, bag=bag, namespace=args.namespace, domain=_domain(args))
+        result = run_scenario(
+            scenario, mode=mode, bag=bag, namespace=args.namespace, domain=_domain(args), log_dir=staging
+        )
     except RigError as err:
-        raise CliError(str(err)) from None
+        raise CliError(str(err) + (f" (the nodes' logs: {staging})" if staging else "")) from None
+    finally:
+        if staging is not None and bag.is_dir():
+            shutil.move(str(staging), str(bag / "logs"))
     document = result.document()
     if not args.no_plots and result.reports:
         from freefall_cli.replay import plot_recording, replay_document

@@ -14,7 +14,7 @@ from freefall_cli.common import CliError, output_dir, output_file
 from freefall_common.flight import FLIGHT_FIELDS, FlightCondition
 
 if TYPE_CHECKING:
-    from freefall_sim.model import ParameterSet
+    from freefall_sim.model import ExtensionResult, ParameterSet
 
 
 def add_model_arguments(p: argparse.ArgumentParser) -> None:
@@ -167,10 +167,7 @@ def run(args: argparse.Namespace) -> int:
         _write_csv(csv_file, result.series)
     plots = []
     if args.plot:
-        from freefall_cli.plots import plot_series
-
-        locks = {g: r.extension_time for g, r in result.gears.items() if r.locked}
-        plots = plot_series(result.series, plot_dir, lock_times=locks)
+        plots = _plot(result, plot_dir, gear_ids)
     if args.json:
         json.dump(document, sys.stdout, indent=2)
         print()
@@ -238,3 +235,44 @@ def _print_budget(budgets: dict[str, dict[str, float]]) -> None:
             print(f"  {row}")
             continue
         print(f"{row:<22}" + "".join(f"{budgets[g][row]:>16.2f}" for g in gear_ids))
+
+
+def _plot(result: ExtensionResult, plot_dir: Path, gear_ids: tuple[str, ...]) -> list[Path]:
+    """The plots and the summary figure, judged with the monitor's default limits."""
+    from freefall_cli.plots import VerdictRow, limits_text, plot_series, plot_summary
+    from freefall_common.gears import DEFAULT_LIMITS
+    from freefall_monitor.checks import judge_gear
+
+    locks = {g: r.extension_time for g, r in result.gears.items() if r.locked and r.extension_time is not None}
+    bands = {g: (DEFAULT_LIMITS[g].lock_energy_min, DEFAULT_LIMITS[g].lock_energy_max) for g in gear_ids}
+    plots = plot_series(result.series, plot_dir, lock_times=locks, energy_limits=bands)
+    rows = []
+    for gear_id in gear_ids:
+        gear, limits = result.gears[gear_id], DEFAULT_LIMITS[gear_id]
+        elapsed = gear.extension_time if gear.extension_time is not None else result.simulated_time
+        verdict = judge_gear(
+            gear_id,
+            limits,
+            0.0,
+            gear.extension_time,
+            elapsed,
+            gear.kinetic_energy_at_lock or 0.0,
+            gear.peak_angular_velocity,
+            gear.peak_pressure,
+        )
+        rows.append(
+            VerdictRow(
+                gear_id,
+                gear.locked,
+                gear.extension_time,
+                gear.kinetic_energy_at_lock,
+                limits_text(limits),
+                verdict.passed,
+            )
+        )
+    word = "PASS" if all(r.passed for r in rows) else "FAIL"
+    title = "Emergency extension (model alone, the monitor's default limits)"
+    plots.append(
+        plot_summary(result.series, plot_dir, rows, verdict=word, energy_limits=bands, lock_times=locks, title=title)
+    )
+    return plots

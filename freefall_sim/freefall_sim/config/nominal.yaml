@@ -130,7 +130,7 @@ left_main_gear: &main_gear
   retract_line_length: {value: 10.0, unit: m, range: [0.1, 50.0], source: "[EST] as the extend line"}
   retract_line_inner_diameter: {value: 10.92e-3, unit: m, range: [2.0e-3, 50.0e-3], source: "[SRC] 1/2 in x 0.035 in CRES tube"}
   retract_line_wall_thickness: {value: 0.889e-3, unit: m, range: [0.2e-3, 5.0e-3], source: "[SRC] 0.035 in"}
-  restrictor_extend_diameter: {value: 6.0e-3, unit: m, range: [0.3e-3, 20.0e-3], source: "[EST] restrictor 1, large enough that the reservoir refills the extend chamber without cavitation in a nominal extension (3.2 mm starves it: P_R cannot push 8 l/min through it)"}
+  restrictor_extend_diameter: {value: 6.0e-3, unit: m, range: [0.3e-3, 20.0e-3], source: "[EST] restrictor 1, open: the extend chamber is fed through it from the manifold (it cavitates behind the valve port all the same, docs/model.md)"}
   restrictor_extend_discharge: {value: sharp_edged, choices: [sharp_edged, length_dependent], source: "[EST] thin-plate restrictor"}
   restrictor_extend_length: {value: 1.0e-3, unit: m, range: [1.0e-4, 0.1], source: "[EST] used only if length_dependent"}
   restrictor_extend_topology: {value: series, choices: [series, bypass, one_way, snubber], source: "[EST] the restrictor alone carries the line flow (the paper's circuit); bypass: a fixed orifice in parallel; one_way: a check valve in parallel; snubber: the main port in parallel, covered near the lock (docs/model.md, valves)"}
