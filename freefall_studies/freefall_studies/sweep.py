@@ -98,6 +98,21 @@ class SweepResult:
     fingerprint: str
 
 
+BATCHES_PER_SLOT = 4  # batches per worker slot: few enough to amortise each task's cost, enough to balance
+MAX_BATCH = 200  # cases per batch at most (progress stays live, a lost worker costs little)
+
+
+def batched(specs: Sequence[CaseSpec], slots: int) -> list[tuple[int, list[CaseSpec]]]:
+    """``(index of the first case, cases)`` batches: ~BATCHES_PER_SLOT per worker slot, in order."""
+    size = max(1, min(MAX_BATCH, -(-len(specs) // (slots * BATCHES_PER_SLOT))))
+    return [(first, list(specs[first : first + size])) for first in range(0, len(specs), size)]
+
+
+def evaluate_batch(job: Callable[[CaseSpec], dict], specs: list[CaseSpec]) -> list[dict]:
+    """Run a batch of cases in one task (a worker process or a Dask task)."""
+    return [job(spec) for spec in specs]
+
+
 def run_sweep(
     points: Sequence[dict[str, float]],
     *,
@@ -128,10 +143,11 @@ def run_sweep(
     total, done = len(specs), 0
     results: list[dict | None] = [None] * total
 
-    def finished(index: int, value: dict) -> None:
+    def finished(first: int, values: list[dict]) -> None:
         nonlocal done
-        results[index] = {"values": points[index], **value}
-        done += 1
+        for offset, value in enumerate(values):
+            results[first + offset] = {"values": points[first + offset], **value}
+        done += len(values)
         if progress:
             progress(done, total)
 
@@ -139,18 +155,21 @@ def run_sweep(
         from dask.distributed import Client, as_completed
 
         with Client(scheduler) as client:
-            futures = {client.submit(job, spec, pure=False): i for i, spec in enumerate(specs)}
+            slots = sum(client.nthreads().values()) or 1
+            batches = batched(specs, slots)
+            futures = {client.submit(evaluate_batch, job, batch, pure=False): first for first, batch in batches}
             for future in as_completed(futures):
                 finished(futures[future], future.result())
     elif workers == 1 or total <= 1:
         for i, spec in enumerate(specs):
-            finished(i, job(spec))
+            finished(i, [job(spec)])
     else:
         from concurrent.futures import ProcessPoolExecutor
         from concurrent.futures import as_completed as local_completed
 
-        with ProcessPoolExecutor(max_workers=workers or os.cpu_count()) as pool:
-            futures = {pool.submit(job, spec): i for i, spec in enumerate(specs)}
+        processes = workers or os.cpu_count() or 1
+        with ProcessPoolExecutor(max_workers=processes) as pool:
+            futures = {pool.submit(evaluate_batch, job, batch): first for first, batch in batched(specs, processes)}
             for future in local_completed(futures):
                 finished(futures[future], future.result())
     fingerprint = load_parameters(params_file, dict(overrides or {})).fingerprint()

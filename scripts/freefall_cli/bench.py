@@ -55,7 +55,7 @@ def run(args: argparse.Namespace) -> int:
 def bench_model(repeat: int) -> dict:
     """Wall time of one whole extension (all gears to down-lock) with the compiled stiff default solver, with
     scipy's Radau and with a plain explicit RK45 (both on the same compiled equations), nominal and cold fluid."""
-    from freefall_sim.model import FlightCondition, load_nominal
+    from freefall_sim.model import load_nominal
     from freefall_sim.model.extension import run_extension
     from freefall_sim.model.simulation import DEFAULT_METHOD
 
@@ -68,7 +68,7 @@ def bench_model(repeat: int) -> dict:
     )
     for case, overrides in cases.items():
         params = load_nominal().with_values(overrides, "bench")
-        flight = FlightCondition.nominal(params)
+        flight = params.nominal_flight()
         rows = {}
         for method in (DEFAULT_METHOD, "scipy-Radau", "RK45"):
             runs = [run_extension(params, flight, method=method) for _ in range(repeat)]
