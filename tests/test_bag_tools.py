@@ -6,6 +6,7 @@ import os
 import re
 import subprocess
 import sys
+import time
 
 import pytest
 
@@ -124,3 +125,59 @@ def test_rig_keeps_its_plots_and_logs_in_the_bag_it_was_given(tmp_path):
     assert bag_info(bag)["topics"]["/" + names.REPORT]["count"] == 1  # still one readable recording
     replayed = freefall("replay", str(bag), "--json")
     assert replayed.returncode == 0 and '"passed": true' in replayed.stdout
+
+
+def test_play_loops_until_stopped_and_starts_where_asked(recording):
+    import signal
+
+    bag, _ = recording
+    states = [t for _, t, _ in read_messages(bag, {names.RIG_STATE})]
+    # --start: only what was recorded from that time on
+    result = freefall("bag", "play", str(bag), "--rate", "50", "--start", "5", "--topics", names.RIG_STATE)
+    assert result.returncode == 0, result.stderr
+    played = re.search(r"played (\d+) messages", result.stdout)
+    assert int(played[1]) == sum(1 for t in states if t - states[0] >= 5e9)
+    # --loop: pass after pass until a signal stops it, then a clean exit
+    process = subprocess.Popen(
+        [
+            sys.executable,
+            "-m",
+            "freefall_cli",
+            "bag",
+            "play",
+            str(bag),
+            "--rate",
+            "100",
+            "--loop",
+            "--topics",
+            names.RIG_STATE,
+        ],
+        stdout=subprocess.PIPE,
+        text=True,
+    )
+    time.sleep(4.0)  # discovery wait (1 s), then passes of ~0.1 s
+    process.send_signal(signal.SIGINT)
+    out, _ = process.communicate(timeout=30)
+    assert process.returncode == 0
+    passes = int(re.search(r"in (\d+) pass\(es\)", out)[1])
+    assert passes >= 3
+
+
+def test_play_with_clock_publishes_the_recordings_time(recording, ros_domain):
+    bag, _ = recording
+    stamps: list[float] = []
+    with RigClient(ros_domain) as client:
+        from rosgraph_msgs.msg import Clock
+
+        client.node.create_subscription(
+            Clock, "/clock", lambda m: stamps.append(m.clock.sec + m.clock.nanosec * 1e-9), 1000
+        )
+        result = freefall("bag", "play", str(bag), "--rate", "4", "--clock", "--topics", names.RIG_STATE, timeout=60)
+        assert result.returncode == 0, result.stderr
+        client.wait_for(lambda: len(stamps) > 100, 10, "clock messages")
+        time.sleep(0.5)
+    info = bag_info(bag)
+    assert all(b >= a for a, b in zip(stamps, stamps[1:]))  # the clock never goes back
+    assert stamps[0] == pytest.approx(info["start"], abs=0.02)
+    assert stamps[-1] == pytest.approx(info["start"] + info["duration"], abs=0.02)
+    assert len(stamps) == pytest.approx(info["duration"] / 0.01, rel=0.05)  # 100 Hz of recorded time

@@ -25,7 +25,9 @@ from freefall_monitor.reading import RawMessage, Scan, messages
 
 DEFAULT_DEPTH = 10  # keep-last depth of a topic whose recorded QoS gives none
 CLOCK_PERIOD = 0.01  # s of recorded time between /clock messages with --clock
-DISCOVERY_WAIT = 1.0  # s of wall time to let subscribers match the new publishers before the first message
+DISCOVERY_WAIT = 2.0  # s of wall time at most for subscribers to match the new publishers before the first message
+DRAIN_WAIT = 0.5  # s after the last message before the publishers go (late or slow subscribers get it)
+DISCOVERY_GRACE = 0.25  # s more once every publisher has a subscriber (the others on its topic may be a moment later)
 
 
 class PlayError(ValueError):
@@ -96,6 +98,17 @@ class BagPlayer:
             profile = qos.get(topic, QoSProfile(depth=DEFAULT_DEPTH))
             self.publishers[topic] = node.create_publisher(message_class(msgtype), topic, profile)
         self.clock = node.create_publisher(Clock, "/" + names.CLOCK, DEFAULT_DEPTH) if clock else None
+
+    def wait_for_subscribers(self, stop: threading.Event) -> None:
+        """Wait (at most DISCOVERY_WAIT) until every publisher has a subscriber, so the first messages are not
+        published before anyone can receive them (DDS drops what a volatile reader was not matched for)."""
+        publishers = [*self.publishers.values(), *([self.clock] if self.clock is not None else [])]
+        deadline = time.monotonic() + DISCOVERY_WAIT
+        while not stop.is_set() and time.monotonic() < deadline:
+            if all(p.get_subscription_count() > 0 for p in publishers):
+                stop.wait(DISCOVERY_GRACE)
+                return
+            stop.wait(0.02)
 
     def play_once(self, stop: threading.Event) -> int:
         """One pass over the messages; returns how many went out (fewer when ``stop`` is set)."""

@@ -269,7 +269,7 @@ def run_play(args: argparse.Namespace) -> int:
     import rclpy
     from rosbags.rosbag2 import ReaderError
 
-    from freefall_monitor.player import DISCOVERY_WAIT, BagPlayer, PlayError, load_messages
+    from freefall_monitor.player import DRAIN_WAIT, BagPlayer, PlayError, load_messages
     from freefall_monitor.reading import RecordingError
 
     bag = _existing(args.bag)
@@ -296,7 +296,7 @@ def run_play(args: argparse.Namespace) -> int:
             raise CliError(str(err)) from None
         span = (found[-1].log_time_ns - found[0].log_time_ns) * 1e-9
         print(f"playing {bag}: {len(found)} messages, {span:.2f} s recorded, rate {args.rate:g}", flush=True)
-        stop.wait(DISCOVERY_WAIT)  # let subscribers match the publishers before the first message
+        player.wait_for_subscribers(stop)
         began, loops, sent = time.monotonic(), 0, 0
         while not stop.is_set():
             sent += player.play_once(stop)
@@ -304,7 +304,7 @@ def run_play(args: argparse.Namespace) -> int:
             if not args.loop:
                 break
         print(f"played {sent} messages in {loops} pass(es), {time.monotonic() - began:.2f} s", flush=True)
-        stop.wait(DISCOVERY_WAIT)  # the last messages reach late or slow subscribers before the publishers go
+        stop.wait(DRAIN_WAIT)  # the last messages reach late or slow subscribers before the publishers go
     finally:
         node.destroy_node()
         rclpy.try_shutdown()
