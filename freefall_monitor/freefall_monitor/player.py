@@ -23,7 +23,7 @@ from freefall_common import names
 from freefall_monitor.bag import METADATA
 from freefall_monitor.reading import RawMessage, Scan, messages
 
-DEFAULT_DEPTH = 10  # keep-last depth of a topic whose recorded QoS gives none
+DEFAULT_DEPTH = 100  # keep-last depth of the player's publishers (a slow subscriber keeps up through bursts)
 CLOCK_PERIOD = 0.01  # s of recorded time between /clock messages with --clock
 DISCOVERY_WAIT = 2.0  # s of wall time at most for subscribers to match the new publishers before the first message
 DRAIN_WAIT = 0.5  # s after the last message before the publishers go (late or slow subscribers get it)

@@ -22,6 +22,7 @@ if TYPE_CHECKING:
     from freefall_interfaces.msg import RigState
 
 DEFAULT_TIMEOUT = 30.0  # s of wall time
+COMMAND_MATCH_TIMEOUT = 10.0  # s of wall time a command waits for the sim to be matched to its publisher
 SPIN_PERIOD = 0.1  # s: how soon the spinning thread sees close()
 
 
@@ -186,7 +187,7 @@ class RigClient:
 
         msg = ReleaseCommand(gear_ids=list(gear_ids))
         self._stamped(msg, at)
-        self._release.publish(msg)
+        self._send(self._release, msg)
 
     def set_flight_condition(self, at: float | None = None, **fields: float) -> None:
         """Publish a FlightCondition: the last state's condition with ``fields`` changed."""
@@ -202,7 +203,7 @@ class RigClient:
                 raise FlightConditionError(f"{key}: not a flight-condition field; allowed: {', '.join(FIELD_NAMES)}")
             setattr(msg, key, float(value))
         self._stamped(msg, at)
-        self._flight.publish(msg)
+        self._send(self._flight, msg)
 
     def fault(self, gear_id: str, fault: int, magnitude: float = 0.0, at: float | None = None) -> None:
         """Publish a FaultCommand (``gear_id`` empty = all gears)."""
@@ -210,7 +211,7 @@ class RigClient:
 
         msg = FaultCommand(gear_id=gear_id, fault=fault, magnitude=float(magnitude))
         self._stamped(msg, at)
-        self._fault.publish(msg)
+        self._send(self._fault, msg)
 
     def publish_raw(self, topic: str, msg: object) -> None:
         """Publish an already built command message on one of the command topics."""
@@ -219,7 +220,7 @@ class RigClient:
             names.CMD_FLIGHT_CONDITION: self._flight,
             names.CMD_FAULT: self._fault,
         }[topic]
-        publisher.publish(msg)
+        self._send(publisher, msg)
 
     def wait_delivered(self, timeout: float = DEFAULT_TIMEOUT) -> None:
         """Until every command published so far is in the sim's subscription queues (acknowledged by their
@@ -230,6 +231,21 @@ class RigClient:
         for publisher in (self._release, self._flight, self._fault):
             if not publisher.wait_for_all_acked(Duration(seconds=timeout)):
                 raise TimeoutError(f"commands on {publisher.topic_name} not acknowledged within {timeout:g} s")
+
+    def sim_listens(self, publisher: object) -> bool:
+        """Whether this namespace's freefall_sim subscribes to ``publisher``'s topic and every subscriber
+        discovered on it is matched to the publisher (a message published before that is lost to it)."""
+        infos = self.node.get_subscriptions_info_by_topic(publisher.topic_name)
+        sim = any(i.node_name == names.SIM_NODE and i.node_namespace == self.node.get_namespace() for i in infos)
+        return sim and publisher.get_subscription_count() >= len(infos)
+
+    def _send(self, publisher: object, msg: object) -> None:
+        """Publish once the sim can receive it (at most COMMAND_MATCH_TIMEOUT s of waiting: a test may well
+        command a rig whose sim is down)."""
+        deadline = time.monotonic() + COMMAND_MATCH_TIMEOUT
+        while not self.sim_listens(publisher) and time.monotonic() < deadline:
+            time.sleep(0.01)
+        publisher.publish(msg)
 
     @staticmethod
     def _stamped(msg: object, at: float | None) -> None:

@@ -169,7 +169,7 @@ class SimNode(Node):
         self._diag_pub = self.create_publisher(DiagnosticArray, names.DIAGNOSTICS, QOS_DEPTH)
         self._heartbeat_pub = self.create_publisher(SimHeartbeat, names.HEARTBEAT, QOS_DEPTH)
         self._clock_pub = self.create_publisher(Clock, names.CLOCK, depth) if self.mode != names.REALTIME else None
-        self._marker_pub = self.create_publisher(MarkerArray, names.MARKERS, QOS_DEPTH)
+        self._marker_pub = self.create_publisher(MarkerArray, names.MARKERS, depth)
         self._markers_due = 0  # ns of the rig's clock: the next gear markers are drawn at this stamp or after
         self.create_subscription(ReleaseCommand, names.CMD_RELEASE, self._on_release, QOS_DEPTH)
         self.create_subscription(FlightConditionMsg, names.CMD_FLIGHT_CONDITION, self._on_flight_condition, QOS_DEPTH)
