@@ -181,3 +181,23 @@ def test_play_with_clock_publishes_the_recordings_time(recording, ros_domain):
     assert stamps[0] == pytest.approx(info["start"], abs=0.1)  # from the recording's start ...
     assert stamps[-1] == pytest.approx(info["start"] + info["duration"], abs=0.02)  # ... to its end
     assert len(stamps) >= 0.9 * info["duration"] / 0.01  # at 100 Hz of recorded time
+
+
+def test_replay_of_a_recording_damaged_where_its_extension_ended_says_so(recording, tmp_path):
+    import json
+    import shutil
+
+    bag, _ = recording
+    copy = tmp_path / "damaged"
+    shutil.copytree(bag, copy)
+    file = next(copy.glob("*.mcap"))
+    data = bytearray(file.read_bytes())
+    start, end = int(len(data) * 0.3), int(len(data) * 0.95)
+    data[start:end] = os.urandom(end - start)  # the locks and the report are in there
+    file.write_bytes(bytes(data))
+    result = freefall("replay", str(copy), "--json")
+    assert result.returncode == 1, result.stderr  # a verdict that failed, not an error
+    document = json.loads(result.stdout)
+    assert document["damaged"] and document["damage"] and not document["report"]["passed"]
+    assert document["report"]["summary"].startswith("DAMAGED RECORDING")
+    assert "no completed extension" in document["report"]["summary"]

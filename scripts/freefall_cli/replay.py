@@ -91,13 +91,27 @@ def replay_document(bag: Path) -> tuple[dict, Replay]:
         result = replay(bag)
     except (RecordingError, ReaderError, OSError) as err:
         raise _readable(err, bag) from None
-    if not result.reports:
-        raise CliError(f"{bag}: no completed extension in the recording ({result.states} states)")
-    report = result.reports[-1]
     damaged = bool(result.damage or result.incomplete)
+    lost = "; ".join(d.describe() for d in result.damage) or "files not closed: " + ", ".join(result.incomplete)
+    if not result.reports:
+        if not damaged:
+            raise CliError(f"{bag}: no completed extension in the recording ({result.states} states)")
+        # what was lost may hold the extension's end: say so, and judge nothing (never a bare error or PASS)
+        summary = f"DAMAGED RECORDING ({lost}): no completed extension in the {result.states} states that could be read"
+        return {
+            "gears": {},
+            "report": {"passed": False, "failed_gear_ids": [], "summary": summary, "outcome": "NOT_JUDGED"},
+            "damaged": True,
+            "damage": [d.as_dict() for d in result.damage],
+            "incomplete_files": result.incomplete,
+            "indication_messages": result.indication_messages,
+            "extensions": 0,
+            "recorded_report": None,
+            "states": result.states,
+        }, result
+    report = result.reports[-1]
     summary = report.summary
     if damaged:
-        lost = "; ".join(d.describe() for d in result.damage) or "files not closed: " + ", ".join(result.incomplete)
         summary = f"DAMAGED RECORDING ({lost}): the verdict covers only what could be read - {summary}"
     document = {
         "gears": {v.gear_id: v.summary() for v in report.verdicts},
@@ -163,7 +177,7 @@ def run_replay(args: argparse.Namespace) -> int:
     """Print the recomputed verdict; 0 if it passed over an undamaged recording, 1 if not."""
     bag = _existing(args.bag)
     document, result = replay_document(bag)
-    if args.plot:
+    if args.plot and result.reports:
         document["plots"] = [str(p) for p in plot_recording(bag, result, Path(args.plot))]
     if args.json:
         json.dump(document, sys.stdout, indent=2)

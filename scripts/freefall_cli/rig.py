@@ -77,8 +77,9 @@ def run(args: argparse.Namespace) -> int:
         from freefall_cli.replay import plot_recording, replay_document
 
         _, replayed = replay_document(bag)
-        plots = plot_recording(bag, replayed, out_dir / "plots", title_suffix=f" - {scenario.name}")
-        document["plots"] = [str(p) for p in plots]
+        if replayed.reports:  # (a recording damaged where its extension ended has nothing to draw)
+            plots = plot_recording(bag, replayed, out_dir / "plots", title_suffix=f" - {scenario.name}")
+            document["plots"] = [str(p) for p in plots]
     if args.json:
         json.dump(document, sys.stdout, indent=2)
         print()
