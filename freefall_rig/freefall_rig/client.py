@@ -34,7 +34,9 @@ def stamp_seconds(stamp: Stamp) -> float:
 class RigClient:
     """Publishes the rig's commands and records what the nodes publish, on one ROS domain."""
 
-    def __init__(self, domain_id: int, name: str = "freefall_client", namespace: str = "") -> None:
+    def __init__(
+        self, domain_id: int, name: str = "freefall_client", namespace: str = "", listener: str = names.SIM_NODE
+    ) -> None:
         import rclpy
         from diagnostic_msgs.msg import DiagnosticArray
         from rclpy.executors import SingleThreadedExecutor
@@ -66,6 +68,7 @@ class RigClient:
         self.clock_samples: deque[tuple[float, float]] = deque(maxlen=1)
         self.context = rclpy.Context()
         rclpy.init(context=self.context, domain_id=domain_id, signal_handler_options=rclpy.SignalHandlerOptions.NO)
+        self.listener = listener  # the node that takes the commands (freefall_sim, or a stand-in)
         self.node = rclpy.create_node(name, namespace=namespace, context=self.context)
         node = self.node
         self._release = node.create_publisher(ReleaseCommand, names.CMD_RELEASE, 10)
@@ -233,10 +236,10 @@ class RigClient:
                 raise TimeoutError(f"commands on {publisher.topic_name} not acknowledged within {timeout:g} s")
 
     def sim_listens(self, publisher: object) -> bool:
-        """Whether this namespace's freefall_sim subscribes to ``publisher``'s topic and every subscriber
+        """Whether this namespace's freefall_sim (the ``listener`` node) subscribes to ``publisher``'s topic and every subscriber
         discovered on it is matched to the publisher (a message published before that is lost to it)."""
         infos = self.node.get_subscriptions_info_by_topic(publisher.topic_name)
-        sim = any(i.node_name == names.SIM_NODE and i.node_namespace == self.node.get_namespace() for i in infos)
+        sim = any(i.node_name == self.listener and i.node_namespace == self.node.get_namespace() for i in infos)
         return sim and publisher.get_subscription_count() >= len(infos)
 
     def _send(self, publisher: object, msg: object) -> None:

@@ -26,11 +26,14 @@ UPLOCKED, IN_TRANSIT = 0, 1
 STATE_PERIOD = 0.1  # s: a state now and then, so the client sees the node before any command
 
 
+BASELINE_NODE = "freefall_bench_baseline"
+
+
 class BaselineNode(Node):
     """Publishes a state at once on every release (those gears IN_TRANSIT) and on every reset (all UPLOCKED)."""
 
     def __init__(self) -> None:
-        super().__init__("freefall_bench_baseline")
+        super().__init__(BASELINE_NODE)
         self._phases = dict.fromkeys(GEAR_IDS, UPLOCKED)
         self._state_pub = self.create_publisher(RigState, names.RIG_STATE, 10)
         self.create_subscription(ReleaseCommand, names.CMD_RELEASE, self._on_release, 10)

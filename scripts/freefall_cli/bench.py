@@ -10,7 +10,9 @@ import argparse
 import contextlib
 import json
 import statistics
+import subprocess
 import sys
+from collections.abc import Iterator
 from pathlib import Path
 from typing import TYPE_CHECKING
 
@@ -30,7 +32,29 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     p.add_argument("--repeat", type=int, default=5, help="runs per case (default 5)")
     p.add_argument("--minutes", type=float, default=10.0, help="soak: how long to cycle (default 10)")
     p.add_argument("--json", action="store_true", help="print the figures as JSON")
+    p.add_argument(
+        "--load",
+        type=int,
+        default=0,
+        metavar="N",
+        help="run N busy processes beside the benchmark (a loaded CI machine: 2 on 2 cores); default 0",
+    )
     p.set_defaults(handler=run)
+
+
+@contextlib.contextmanager
+def cpu_load(processes: int) -> Iterator[None]:
+    """``processes`` busy loops (each a whole core) for the duration of the block; stopped after it."""
+    hogs = [
+        subprocess.Popen([sys.executable, "-c", "while True: pass"], stdout=subprocess.DEVNULL)
+        for _ in range(processes)
+    ]
+    try:
+        yield
+    finally:
+        for hog in hogs:
+            hog.kill()
+            hog.wait()
 
 
 def run(args: argparse.Namespace) -> int:
@@ -43,9 +67,16 @@ def run(args: argparse.Namespace) -> int:
         from freefall_cli.common import CliError
 
         raise CliError(f"--minutes {args.minutes:g}: allowed [0.05, 1440]")
+    if not 0 <= args.load <= 64:
+        from freefall_cli.common import CliError
+
+        raise CliError(f"--load {args.load}: allowed 0..64")
     # With --json the figures alone go to stdout (parseable); the lines for people go to stderr.
-    with contextlib.redirect_stdout(sys.stderr) if args.json else contextlib.nullcontext():
+    with contextlib.redirect_stdout(sys.stderr) if args.json else contextlib.nullcontext(), cpu_load(args.load):
+        if args.load:
+            print(f"with {args.load} busy process(es) beside it")
         figures = bench_soak(args.minutes) if args.target == "soak" else BENCHMARKS[args.target](args.repeat)
+        figures["load_processes"] = args.load
     if args.json:
         json.dump(figures, sys.stdout, indent=2)
         print()
@@ -136,6 +167,7 @@ def _release_latencies(client: RigClient, count: int) -> list[float]:
 
 def _baseline_latencies(lease: DomainLease, log_dir: Path, count: int) -> list[float]:
     """The same measurement against freefall_cli.baseline_node, which answers at once: rclpy's own round trip."""
+    from freefall_cli.baseline_node import BASELINE_NODE
     from freefall_rig.client import RigClient
     from freefall_rig.launching import NodeProcess
 
@@ -144,7 +176,7 @@ def _baseline_latencies(lease: DomainLease, log_dir: Path, count: int) -> list[f
         domain_id=lease.domain_id,
         log_path=log_dir / "baseline.log",
     ).start()
-    client = RigClient(lease.domain_id, name="bench_client")
+    client = RigClient(lease.domain_id, name="bench_client", listener=BASELINE_NODE)
     try:
         client.wait_for_sim(timeout=30)
         return _release_latencies(client, count)
