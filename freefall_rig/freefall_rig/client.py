@@ -236,8 +236,8 @@ class RigClient:
                 raise TimeoutError(f"commands on {publisher.topic_name} not acknowledged within {timeout:g} s")
 
     def sim_listens(self, publisher: object) -> bool:
-        """Whether this namespace's freefall_sim (the ``listener`` node) subscribes to ``publisher``'s topic and every subscriber
-        discovered on it is matched to the publisher (a message published before that is lost to it)."""
+        """Whether this namespace's freefall_sim (the ``listener`` node) subscribes to ``publisher``'s topic and
+        every subscriber discovered on it is matched to the publisher (a message published before is lost to it)."""
         infos = self.node.get_subscriptions_info_by_topic(publisher.topic_name)
         sim = any(i.node_name == self.listener and i.node_namespace == self.node.get_namespace() for i in infos)
         return sim and publisher.get_subscription_count() >= len(infos)
