@@ -17,6 +17,7 @@ from rcl_interfaces.msg import FloatingPointRange, ParameterDescriptor
 from rclpy.exceptions import ParameterException
 from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.node import Node
+from rclpy.publisher import Publisher
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 
 from freefall_common.stamps import split
@@ -142,6 +143,15 @@ def refuse_unknown_overrides(node: Node) -> None:
     unknown = sorted(set(node._parameter_overrides) - set(node._parameters))
     if unknown:
         raise StartupError("parameter " + "; ".join(unknown_parameter(node, name) for name in unknown))
+
+
+def listener_matched(node: Node, publisher: Publisher, listener: str) -> bool:
+    """Whether node ``listener`` of ``node``'s namespace subscribes to ``publisher``'s topic and every subscriber
+    discovered on it is matched to the publisher: a message published before that is lost to the unmatched
+    (reliable, volatile readers get only what was published after they matched)."""
+    infos = node.get_subscriptions_info_by_topic(publisher.topic_name)
+    present = any(i.node_name == listener and i.node_namespace == node.get_namespace() for i in infos)
+    return present and publisher.get_subscription_count() >= len(infos)
 
 
 def run_node(make_node: Callable[[], Node], label: str, args: list[str] | None = None) -> int:

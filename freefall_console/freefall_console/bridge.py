@@ -21,7 +21,7 @@ from freefall_common import names
 from freefall_common.faults import BY_CODE, FAULTS, FaultError, validate_fault
 from freefall_common.flight import BY_NAME, FIELD_NAMES, FLIGHT_FIELDS, FlightCondition, FlightConditionError
 from freefall_common.gears import GEAR_IDS, GEARS, Phase
-from freefall_common.ros import LATCHED, LATCHED_STATE
+from freefall_common.ros import LATCHED, LATCHED_STATE, listener_matched
 from freefall_interfaces.msg import (
     ExtensionReport,
     FaultCommand,
@@ -97,6 +97,7 @@ class ConsoleBridge(Node):
         self._release = self.create_publisher(ReleaseCommand, names.CMD_RELEASE, 10)
         self._flight = self.create_publisher(FlightConditionMsg, names.CMD_FLIGHT_CONDITION, 10)
         self._fault = self.create_publisher(FaultCommand, names.CMD_FAULT, 10)
+        self._command_publishers = dict(zip(COMMAND_TOPICS, (self._release, self._flight, self._fault)))
         self._reset = self.create_client(Trigger, names.service_of(names.SIM_NODE, names.RESET))
         self._record = self.create_client(Record, names.service_of(names.MONITOR_NODE, names.RECORD))
 
@@ -117,12 +118,8 @@ class ConsoleBridge(Node):
             self._events.append(msg)
 
     def sim_listens(self, topic: str) -> bool:
-        """Whether this namespace's freefall_sim subscribes to ``topic`` (a command sent before would be lost)."""
-        resolved = self.resolve_topic_name(topic)
-        return any(
-            info.node_name == names.SIM_NODE and info.node_namespace == self.get_namespace()
-            for info in self.get_subscriptions_info_by_topic(resolved)
-        )
+        """Whether this namespace's freefall_sim can receive a command on ``topic`` (one sent before is lost)."""
+        return listener_matched(self, self._command_publishers[topic], names.SIM_NODE)
 
     def snapshot(self) -> dict[str, Any]:
         """The rig now, as plain data (SI units)."""

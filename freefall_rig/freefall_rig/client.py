@@ -235,18 +235,13 @@ class RigClient:
             if not publisher.wait_for_all_acked(Duration(seconds=timeout)):
                 raise TimeoutError(f"commands on {publisher.topic_name} not acknowledged within {timeout:g} s")
 
-    def sim_listens(self, publisher: object) -> bool:
-        """Whether this namespace's freefall_sim (the ``listener`` node) subscribes to ``publisher``'s topic and
-        every subscriber discovered on it is matched to the publisher (a message published before is lost to it)."""
-        infos = self.node.get_subscriptions_info_by_topic(publisher.topic_name)
-        sim = any(i.node_name == self.listener and i.node_namespace == self.node.get_namespace() for i in infos)
-        return sim and publisher.get_subscription_count() >= len(infos)
-
     def _send(self, publisher: object, msg: object) -> None:
-        """Publish once the sim can receive it (at most COMMAND_MATCH_TIMEOUT s of waiting: a test may well
-        command a rig whose sim is down)."""
+        """Publish once the ``listener`` (the sim) can receive it (at most COMMAND_MATCH_TIMEOUT s of waiting: a
+        test may well command a rig whose sim is down)."""
+        from freefall_common.ros import listener_matched
+
         deadline = time.monotonic() + COMMAND_MATCH_TIMEOUT
-        while not self.sim_listens(publisher) and time.monotonic() < deadline:
+        while not listener_matched(self.node, publisher, self.listener) and time.monotonic() < deadline:
             time.sleep(0.01)
         publisher.publish(msg)
 

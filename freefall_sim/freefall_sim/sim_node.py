@@ -51,6 +51,7 @@ from freefall_common.ros import (
     declare_flag,
     declare_number,
     declare_text,
+    listener_matched,
     number_problem,
     refuse_unknown_overrides,
     run_node,
@@ -458,15 +459,8 @@ class SimNode(Node):
 
     def _monitor_subscribed(self) -> bool:
         """Whether freefall_monitor (in this namespace) subscribes to every tick topic, and is matched."""
-        for topic, publisher in zip(TICK_TOPICS, (self._state_pub, self._joint_pub, self._clock_pub)):
-            infos = self.get_subscriptions_info_by_topic(self.resolve_topic_name(topic))
-            if publisher is None or not any(
-                i.node_name == names.MONITOR_NODE and i.node_namespace == self.get_namespace() for i in infos
-            ):
-                return False
-            if publisher.get_subscription_count() < len(infos):
-                return False
-        return True
+        publishers = (self._state_pub, self._joint_pub, self._clock_pub)
+        return all(p is not None and listener_matched(self, p, names.MONITOR_NODE) for p in publishers)
 
     def _tick(self, publish: bool = True) -> None:
         began = time.perf_counter()

@@ -39,7 +39,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
 
 def run(args: argparse.Namespace) -> int:
     """Serve until Ctrl-C; 0 then, 2 when the console cannot start."""
-    from freefall_cli.rig import _domain
+    from freefall_cli.rig import requested_domain
     from freefall_common.names import CONSOLE_EXECUTABLE
     from freefall_rig.launching import node_executable
 
@@ -47,7 +47,7 @@ def run(args: argparse.Namespace) -> int:
         raise CliError(f"--port {args.port}: allowed 0..65535")
     if not 0.01 <= args.real_time_factor <= 100.0:
         raise CliError(f"--real-time-factor {args.real_time_factor:g}: allowed [0.01, 100]")
-    domain = _domain(args)
+    domain = requested_domain(args)
     try:
         argv = [node_executable(*CONSOLE_EXECUTABLE), "--port", str(args.port)]
     except FileNotFoundError as err:

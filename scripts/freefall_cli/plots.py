@@ -68,7 +68,7 @@ def time_window(time: Sequence[float], lock_times: Mapping[str, float] | None) -
     end of the data when a gear did not lock)."""
     start = max(min(time), -MARGIN) if time else 0.0
     end = max(time) if time else 1.0
-    if lock_times and len(lock_times) >= 1:
+    if lock_times:
         end = min(end, max(lock_times.values()) + MARGIN)
     return start, max(end, start + 1e-3)
 

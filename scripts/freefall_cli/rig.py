@@ -65,7 +65,7 @@ def run(args: argparse.Namespace) -> int:
         print(f"scenario {scenario.name} ({mode} mode): {scenario.description}", flush=True)
     try:
         result = run_scenario(
-            scenario, mode=mode, bag=bag, namespace=args.namespace, domain=_domain(args), log_dir=staging
+            scenario, mode=mode, bag=bag, namespace=args.namespace, domain=requested_domain(args), log_dir=staging
         )
     except RigError as err:
         raise CliError(str(err) + (f" (the nodes' logs: {staging})" if staging else "")) from None
@@ -88,7 +88,7 @@ def run(args: argparse.Namespace) -> int:
     return 0 if result.ok else 1
 
 
-def _domain(args: argparse.Namespace) -> int | None:
+def requested_domain(args: argparse.Namespace) -> int | None:
     """The domain the user asked for (--domain, or ROS_DOMAIN_ID set before the rig's environment), or None."""
     import os
 
