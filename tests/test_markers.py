@@ -45,24 +45,38 @@ def test_markers_draw_each_leg_and_actuator_where_the_model_has_them(alpha):
         assert (a.x, a.y, a.z) == pytest.approx((b.x, -b.y, b.z))
 
 
-def test_a_recording_holds_the_markers_at_their_display_rate_ending_down_and_locked(rig_factory):
+def test_a_recording_holds_the_markers_at_their_display_rate_and_each_phase_change_at_once(rig_factory):
     from freefall_monitor.reading import read_messages
     from freefall_rig.client import stamp_seconds
 
     rig = rig_factory("fast")
     rig.release()
-    rig.wait_report()
+    report = rig.wait_report()
+    locked_at = max(stamp_seconds(event.lock_time) for event in report.events)
+    rig.wait_sim_time(locked_at + 3.0 / MARKER_RATE)  # the markers drawn after the last lock are recorded
     bag = rig.bag
     rig.stop()
-    drawn = [msg for _, _, msg in read_messages(bag, {names.MARKERS})]
+    drawn = {stamp_seconds(m.markers[0].header.stamp): m.markers for _, _, m in read_messages(bag, {names.MARKERS})}
     states = [msg for _, _, msg in read_messages(bag, {names.RIG_STATE})]
-    stamps = [stamp_seconds(m.markers[0].header.stamp) for m in drawn]
-    duration = stamp_seconds(states[-1].header.stamp) - stamp_seconds(states[0].header.stamp)
+    changes = {
+        stamp_seconds(after.header.stamp): [Phase(g.phase) for g in after.gears]
+        for before, after in zip(states, states[1:])
+        if [g.phase for g in before.gears] != [g.phase for g in after.gears]
+    }
+    assert len(changes) >= 3  # the release, the nose gear's lock, the mains' lock (one tick: they are symmetric)
+    for stamp, phases in changes.items():  # drawn on the tick the phase changed, in the new phase's colour
+        legs = drawn[stamp][0::3]
+        for leg, phase in zip(legs, phases):
+            colour = PHASE_COLOURS[phase]
+            assert (leg.color.r, leg.color.g, leg.color.b) == pytest.approx((colour.r, colour.g, colour.b))
+    stamps = sorted(drawn)
     tick = 0.01  # s, the sim's default tick: markers go out on the first tick at or after their due time
-    gaps = [b - a for a, b in zip(stamps, stamps[1:])]
-    assert all(1.0 / MARKER_RATE - 1e-9 <= gap <= 1.0 / MARKER_RATE + tick + 1e-9 for gap in gaps)
+    for a, b in zip(stamps, stamps[1:]):
+        assert b - a <= 1.0 / MARKER_RATE + tick + 1e-9
+        assert b - a >= 1.0 / MARKER_RATE - 1e-9 or b in changes  # sooner only for a phase change
+    duration = stamp_seconds(states[-1].header.stamp) - stamp_seconds(states[0].header.stamp)
     assert len(drawn) >= 0.95 * duration / (1.0 / MARKER_RATE + tick)  # from the first tick to the last
-    last = drawn[-1].markers
+    last = drawn[stamps[-1]]
     for index, gear_id in enumerate(GEAR_IDS):
         assert last[3 * index].ns == gear_id
         pivot, foot = last[3 * index].points

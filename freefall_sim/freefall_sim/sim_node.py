@@ -42,7 +42,7 @@ from std_srvs.srv import Trigger
 from visualization_msgs.msg import MarkerArray
 
 from freefall_common import names
-from freefall_common.gears import GEAR_IDS
+from freefall_common.gears import GEAR_IDS, Phase
 from freefall_common.outcomes import Activity
 from freefall_common.ros import (
     LATCHED_STATE,
@@ -172,6 +172,7 @@ class SimNode(Node):
         self._clock_pub = self.create_publisher(Clock, names.CLOCK, depth) if self.mode != names.REALTIME else None
         self._marker_pub = self.create_publisher(MarkerArray, names.MARKERS, depth)
         self._markers_due = 0  # ns of the rig's clock: the next gear markers are drawn at this stamp or after
+        self._drawn_phases: tuple[Phase, ...] = ()  # each gear's phase as last drawn: a change is drawn at once
         self.create_subscription(ReleaseCommand, names.CMD_RELEASE, self._on_release, QOS_DEPTH)
         self.create_subscription(FlightConditionMsg, names.CMD_FLIGHT_CONDITION, self._on_flight_condition, QOS_DEPTH)
         self.create_subscription(FaultCommand, names.CMD_FAULT, self._on_fault, QOS_DEPTH)
@@ -500,8 +501,10 @@ class SimNode(Node):
         self._state_pub.publish(state)
         self._joint_pub.publish(joint_state_msg(state, outputs))
         now = stamp.sec * 1_000_000_000 + stamp.nanosec
-        if now >= self._markers_due or now < self._markers_due - MARKER_PERIOD_NS:  # (or the clock went back)
-            self._markers_due = now + MARKER_PERIOD_NS
+        phases = tuple(o.phase for o in outputs)
+        clock_went_back = now < self._markers_due - MARKER_PERIOD_NS
+        if now >= self._markers_due or phases != self._drawn_phases or clock_went_back:
+            self._markers_due, self._drawn_phases = now + MARKER_PERIOD_NS, phases
             self._marker_pub.publish(gear_markers(self.core, outputs, stamp))
 
     # ----- diagnostics ----------------------------------------------------------------------------
