@@ -2,16 +2,18 @@
 
 The method is the one of Hairer & Wanner, *Solving ODEs II* (Section IV.8, code RADAU5), as scipy's ``Radau``
 also implements it: the collocation system is solved by simplified Newton iterations, decoupled by the
-eigen-decomposition of the Butcher matrix into one real and one complex linear system of the ODE's size;
+eigen-decomposition of the Butcher matrix into one real and one complex linear system; those are factored
+on the states some derivative reads only (the energy quadratures then follow by substitution, :func:`_solve`);
 the error is estimated with the embedded third-order formula (filtered through the real system, once more on
 a first or rejected step) and the step size chosen by the predictive (Gustafsson) controller. The Jacobian is
 a forward difference evaluated in column groups that share no row (:func:`column_groups`), and is only
 recomputed when Newton converges slowly or fails. Dense output is the collocation polynomial.
 
-Everything per step runs in compiled code (:func:`radau_step`); :class:`RadauSolver` holds the work arrays and
-offers the part of scipy's ``OdeSolver`` interface that :class:`Simulation` uses (``t``, ``y``, ``status``,
-``step()``, ``dense_output()``). The method's coefficients are derived below from the collocation nodes, not
-typed in; tests compare whole runs with scipy's ``Radau`` on the same right-hand side.
+Everything per step runs in compiled code (:func:`radau_step`), and so do runs of steps up to a time or a
+down-lock (:func:`radau_advance`); :class:`RadauSolver` holds the work arrays and offers what
+:class:`Simulation` uses: ``t``, ``t_old``, ``y``, ``status`` and ``dense_output()`` as scipy's ``OdeSolver``
+has them, and ``advance()`` instead of its ``step()``. The method's coefficients are derived below from the
+collocation nodes, not typed in; tests compare whole runs with scipy's ``Radau`` on the same right-hand side.
 """
 
 from __future__ import annotations
@@ -22,7 +24,7 @@ from collections.abc import Callable
 import numpy as np
 
 from freefall_sim.model.jit import kernel
-from freefall_sim.model.system import moving_gear_peaks, rig_rhs
+from freefall_sim.model.system import lock_reached, moving_gear_peaks, rig_rhs
 
 
 def _coefficients() -> tuple[np.ndarray, np.ndarray, np.ndarray, float, complex, np.ndarray, np.ndarray]:
@@ -160,20 +162,50 @@ def finite_difference_jacobian(
 def _decompose(
     h: float,
     jac: np.ndarray,
+    read: np.ndarray,
     lu_real: np.ndarray,
     pivots_real: np.ndarray,
     lu_complex: np.ndarray,
     pivots_complex: np.ndarray,
 ) -> None:
-    n = jac.shape[0]
-    for i in range(n):
-        for j in range(n):
-            lu_real[i, j] = -jac[i, j]
-            lu_complex[i, j] = -jac[i, j]
+    """Factor gamma/h - J and mu/h - J on the ``read`` states only (see :func:`_solve`)."""
+    m = read.shape[0]
+    for i in range(m):
+        for j in range(m):
+            lu_real[i, j] = -jac[read[i], read[j]]
+            lu_complex[i, j] = -jac[read[i], read[j]]
         lu_real[i, i] += GAMMA / h
         lu_complex[i, i] += MU_COMPLEX / h
     lu_factor(lu_real, pivots_real)
     lu_factor(lu_complex, pivots_complex)
+
+
+@kernel
+def _solve(
+    lu: np.ndarray,
+    pivots: np.ndarray,
+    shift: complex,
+    jac: np.ndarray,
+    read: np.ndarray,
+    unread: np.ndarray,
+    b: np.ndarray,
+) -> None:
+    """Solve (shift - J) x = b in place in ``b``, with ``lu`` the factors of its ``read`` rows and columns.
+
+    No derivative reads an ``unread`` state (an energy quadrature): its column of J is zero, so the read states
+    solve on their own and each unread one follows by substitution, shift x_q - J_qr x_r = b_q."""
+    m = read.shape[0]
+    x = np.empty(m, dtype=b.dtype)
+    for i in range(m):
+        x[i] = b[read[i]]
+    lu_solve(lu, pivots, x)
+    for i in range(m):
+        b[read[i]] = x[i]
+    for q in unread:
+        total = b[q]
+        for i in range(m):
+            total += jac[q, read[i]] * x[i]
+        b[q] = total / shift
 
 
 @kernel
@@ -184,6 +216,9 @@ def _newton(
     z: np.ndarray,
     scale: np.ndarray,
     c: np.ndarray,
+    jac: np.ndarray,
+    read: np.ndarray,
+    unread: np.ndarray,
     lu_real: np.ndarray,
     pivots_real: np.ndarray,
     lu_complex: np.ndarray,
@@ -217,8 +252,8 @@ def _newton(
             g2 = TI[2, 0] * stage_f[0, i] + TI[2, 1] * stage_f[1, i] + TI[2, 2] * stage_f[2, i]
             real_rhs[i] = g0 - GAMMA / h * w[0, i]
             complex_rhs[i] = complex(g1, g2) - MU_COMPLEX / h * complex(w[1, i], w[2, i])
-        lu_solve(lu_real, pivots_real, real_rhs)
-        lu_solve(lu_complex, pivots_complex, complex_rhs)
+        _solve(lu_real, pivots_real, GAMMA / h, jac, read, unread, real_rhs)
+        _solve(lu_complex, pivots_complex, MU_COMPLEX / h, jac, read, unread, complex_rhs)
         for i in range(n):
             dw[0, i] = real_rhs[i]
             dw[1, i] = complex_rhs[i].real
@@ -256,6 +291,8 @@ def radau_step(
     rtol: float,
     atol: np.ndarray,
     jac: np.ndarray,
+    read: np.ndarray,
+    unread: np.ndarray,
     lu_real: np.ndarray,
     pivots_real: np.ndarray,
     lu_complex: np.ndarray,
@@ -280,7 +317,7 @@ def radau_step(
         for i in range(n):
             scale[i] = atol[i] + abs(y[i]) * rtol
         if work[S_H_LU] != h:
-            _decompose(h, jac, lu_real, pivots_real, lu_complex, pivots_complex)
+            _decompose(h, jac, read, lu_real, pivots_real, lu_complex, pivots_complex)
             work[S_H_LU] = h
         # Initial guess: the previous step's collocation polynomial extrapolated over the new step.
         if work[S_HAS_POLY] != 0.0:
@@ -292,7 +329,20 @@ def radau_step(
         else:
             z[:, :] = 0.0
         converged, iterations, rate = _newton(
-            t, y, h, z, scale, c, lu_real, pivots_real, lu_complex, pivots_complex, work[S_NEWTON_TOLERANCE]
+            t,
+            y,
+            h,
+            z,
+            scale,
+            c,
+            jac,
+            read,
+            unread,
+            lu_real,
+            pivots_real,
+            lu_complex,
+            pivots_complex,
+            work[S_NEWTON_TOLERANCE],
         )
         if not converged:
             if work[S_JAC_CURRENT] == 0.0:
@@ -310,12 +360,12 @@ def radau_step(
         for i in range(n):
             error[i] = f[i] + (ERROR_WEIGHTS[0] * z[0, i] + ERROR_WEIGHTS[1] * z[1, i] + ERROR_WEIGHTS[2] * z[2, i]) / h
         correction = error.copy()
-        lu_solve(lu_real, pivots_real, error)
+        _solve(lu_real, pivots_real, GAMMA / h, jac, read, unread, error)
         if work[S_REJECTED] != 0.0 or work[S_HAS_POLY] == 0.0:  # first or rejected step: filter once more
             filtered = rig_rhs(t, y + error, c)
             for i in range(n):
                 error[i] = filtered[i] + correction[i] - f[i]
-            lu_solve(lu_real, pivots_real, error)
+            _solve(lu_real, pivots_real, GAMMA / h, jac, read, unread, error)
         error_norm = _rms(error, scale)
         safety = 0.9 * (2 * NEWTON_MAXITER + 1) / (2 * NEWTON_MAXITER + iterations)
         if error_norm > 1.0:
@@ -377,6 +427,52 @@ def dense_peaks(
     """:func:`moving_gear_peaks` at ``samples + 1`` points of the last step's polynomial on [t_old, t_end]."""
     for k in range(samples + 1):
         moving_gear_peaks(dense_value(t_old + (t_end - t_old) * k / samples, t_old, h, y_old, poly), c, peaks)
+
+
+@kernel
+def radau_advance(
+    t_end: float,
+    samples: int,
+    peaks: np.ndarray,
+    work: np.ndarray,
+    y: np.ndarray,
+    f: np.ndarray,
+    y_old: np.ndarray,
+    poly: np.ndarray,
+    c: np.ndarray,
+    rtol: float,
+    atol: np.ndarray,
+    jac: np.ndarray,
+    read: np.ndarray,
+    unread: np.ndarray,
+    lu_real: np.ndarray,
+    pivots_real: np.ndarray,
+    lu_complex: np.ndarray,
+    pivots_complex: np.ndarray,
+    group_of: np.ndarray,
+    groups: int,
+    pattern: np.ndarray,
+    typical: np.ndarray,
+) -> tuple[int, int, bool]:
+    """Take steps (:func:`radau_step`) until one ends at or after ``t_end`` or ends with a gear in transit at or
+    past its down-lock; raise ``peaks`` over each step that does not (:func:`dense_peaks`, ``samples``).
+
+    Returns (STATUS_* code, steps taken, whether the last step reached a down-lock); the last step's start,
+    end and polynomial are left as :func:`radau_step` leaves them."""
+    steps = 0
+    while True:
+        status = radau_step(
+            work, y, f, y_old, poly, c, rtol, atol, jac, read, unread, lu_real, pivots_real, lu_complex,
+            pivots_complex, group_of, groups, pattern, typical,
+        )  # fmt: skip
+        if status != STATUS_OK:
+            return status, steps, False
+        steps += 1
+        if lock_reached(dense_value(work[S_T], work[S_T_OLD], work[S_H_PREVIOUS], y_old, poly), c):
+            return STATUS_OK, steps, True
+        dense_peaks(work[S_T], work[S_T_OLD], work[S_H_PREVIOUS], y_old, poly, samples, c, peaks)
+        if work[S_T] >= t_end:
+            return STATUS_OK, steps, False
 
 
 @kernel
@@ -454,8 +550,10 @@ class RadauSolver:
         self.y_old = self.y.copy()
         self.poly = np.zeros((n, 3))
         self.jac = np.zeros((n, n))
-        self.lu_real, self.lu_complex = np.zeros((n, n)), np.zeros((n, n), dtype=np.complex128)
-        self.pivots_real, self.pivots_complex = np.zeros(n, dtype=np.int64), np.zeros(n, dtype=np.int64)
+        self.read, self.unread = np.flatnonzero(group_of >= 0), np.flatnonzero(group_of < 0)
+        m = self.read.size  # the linear algebra runs on the states some derivative reads
+        self.lu_real, self.lu_complex = np.zeros((m, m)), np.zeros((m, m), dtype=np.complex128)
+        self.pivots_real, self.pivots_complex = np.zeros(m, dtype=np.int64), np.zeros(m, dtype=np.int64)
         self.work = np.zeros(S_NEWTON_TOLERANCE + 1)
         self.work[S_T] = self.work[S_T_OLD] = t0
         self.work[S_H] = initial_step(t0, self.y, self.f, c, rtol, self.atol)
@@ -469,31 +567,25 @@ class RadauSolver:
         """Time (s) of the solver's state."""
         return float(self.work[S_T])
 
-    def step(self) -> str | None:
-        """Take one step; returns a message when it failed (then ``status`` is "failed")."""
-        code = radau_step(
-            self.work,
-            self.y,
-            self.f,
-            self.y_old,
-            self.poly,
-            self.c,
-            self.rtol,
-            self.atol,
-            self.jac,
-            self.lu_real,
-            self.pivots_real,
-            self.lu_complex,
-            self.pivots_complex,
-            self.group_of,
-            self.groups,
-            self.pattern,
-            self.typical,
-        )
+    @property
+    def t_old(self) -> float:
+        """Time (s) of the last step's start."""
+        return float(self.work[S_T_OLD])
+
+    def advance(self, t_end: float, samples: int, peaks: np.ndarray) -> tuple[int, bool, str | None]:
+        """Step until a step ends at or after ``t_end`` (s) or reaches a down-lock, raising ``peaks`` over the
+        steps that do not (:func:`radau_advance`). Returns (steps taken, whether the last step reached a
+        down-lock, a message when stepping failed: then ``status`` is "failed")."""
+        code, steps, reached = radau_advance(
+            t_end, samples, peaks, self.work, self.y, self.f, self.y_old, self.poly, self.c, self.rtol, self.atol,
+            self.jac, self.read, self.unread, self.lu_real, self.pivots_real, self.lu_complex, self.pivots_complex,
+            self.group_of, self.groups, self.pattern, self.typical,
+        )  # fmt: skip
         if code == STATUS_OK:
-            return None
+            return steps, reached, None
         self.status = "failed"
-        return "required step size is less than spacing between numbers (Newton fails or the error stays large)"
+        message = "required step size is less than spacing between numbers (Newton fails or the error stays large)"
+        return steps, False, message
 
     def peaks(self, t_end: float, samples: int, c: np.ndarray, peaks: np.ndarray) -> None:
         """Raise ``peaks`` (see :func:`moving_gear_peaks`) over the last step's polynomial up to ``t_end``."""

@@ -260,7 +260,7 @@ class Simulation:
                     self.y = self._segment[2](tau_end)
                     self._tau, self.t = tau_end, t_end
                 return events
-            self._step()
+            self._step(tau_end)
 
     def outputs(self) -> list[GearOutputs]:
         """Observable state of every gear now (in gear order)."""
@@ -303,20 +303,31 @@ class Simulation:
             options["jac"] = jac
         return SCIPY_METHODS[self.method](fun, self._tau, self.y, np.inf, **options)
 
-    def _step(self) -> None:
+    def _step(self, tau_end: float) -> None:
+        """Step towards ``tau_end``: the compiled Radau steps until a step ends there or reaches a down-lock
+        (raising the peaks on the way), scipy's solvers one step at a time; the last step becomes the segment."""
         if self._solver is None:
             self._solver = self._new_solver()
         solver = self._solver
-        tau_old = solver.t
-        message = solver.step()
+        if isinstance(solver, RadauSolver):
+            steps, reached, message = solver.advance(tau_end, PEAK_SAMPLES, self._peaks)
+        else:
+            steps, reached, message = 1, True, solver.step()
+        self.steps += steps
         if solver.status == "failed":
-            raise SolverError(f"{self.method} failed at t = {self._epoch + tau_old:.6f} s: {message}")
-        self.steps += 1
+            raise SolverError(f"{self.method} failed at t = {self._epoch + solver.t:.6f} s: {message}")
+        tau_old = solver.t_old
         interpolant = solver.dense_output()
         self._segment = (tau_old, solver.t, interpolant)
-        self._pending = self._find_lock(tau_old, solver.t, interpolant)
-        tau_end = solver.t if self._pending is None else self._pending[0]
-        self._track_peaks(solver, tau_old, tau_end, interpolant)
+        self._pending = self._find_lock(tau_old, solver.t, interpolant) if reached else None
+        if reached:  # this step's peaks: up to the lock inside it, if any
+            tau_end = solver.t if self._pending is None else self._pending[0]
+            self._track_peaks(solver, tau_old, tau_end, interpolant)
+        for index, gear in enumerate(self.system.gears):
+            if gear.phase is Phase.IN_TRANSIT:
+                history = self.histories[index]
+                history.peak_angular_velocity = float(self._peaks[index, 0])
+                history.peak_pressure = float(self._peaks[index, 1])
 
     def _find_lock(self, t_old: float, t_new: float, interpolant: Interpolant) -> tuple[float, int] | None:
         earliest = None
@@ -380,8 +391,3 @@ class Simulation:
         else:
             for k in range(PEAK_SAMPLES + 1):
                 moving_gear_peaks(interpolant(tau_old + (tau_end - tau_old) * k / PEAK_SAMPLES), constants, self._peaks)
-        for index, gear in enumerate(self.system.gears):
-            if gear.phase is Phase.IN_TRANSIT:
-                history = self.histories[index]
-                history.peak_angular_velocity = float(self._peaks[index, 0])
-                history.peak_pressure = float(self._peaks[index, 1])

@@ -474,7 +474,22 @@ class FreefallSystem:
 
     def lock_margin(self, y: np.ndarray, index: int) -> float:
         """Angle (rad) left before the down-lock engages (event function; crosses zero at the lock)."""
-        return DOWNLOCK_ANGLE - y[index * GEAR_SIZE + ANGLE]
+        return lock_margin(y, index)
+
+
+@kernel
+def lock_margin(y: np.ndarray, index: int) -> float:
+    """Angle (rad) gear ``index`` has left before its down-lock engages: crosses zero at the lock."""
+    return DOWNLOCK_ANGLE - y[index * GEAR_SIZE + ANGLE]
+
+
+@kernel
+def lock_reached(y: np.ndarray, c: np.ndarray) -> bool:
+    """Whether some gear in transit (the constants ``c`` give the phases) is at or past its down-lock at ``y``."""
+    for i in range(N_GEARS):
+        if c[C_GEARS + i * GEAR_BLOCK + G_PHASE] == _IN_TRANSIT and lock_margin(y, i) <= 0.0:
+            return True
+    return False
 
 
 @kernel
