@@ -383,7 +383,7 @@ def test_a_solver_failure_stops_the_stepping_with_an_error_naming_it_and_a_reset
     try:
         client.wait_for_sim(timeout=20)
 
-        def forced() -> None:
+        def forced(tau_end: float) -> None:
             raise SolverError("Radau failed (forced by the test)")
 
         node.core.simulation._step = forced  # the next step of the integration fails

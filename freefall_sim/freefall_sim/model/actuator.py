@@ -51,12 +51,23 @@ ACTUATOR_SIZE = len(ACTUATOR_CONSTANTS)
 
 
 @kernel
+def torque_arm_range(c: np.ndarray, o: int, intervals: int) -> tuple[float, float, float]:
+    """Smallest |r|, lowest and highest torque arm r (m/rad) at ``intervals + 1`` angles from stowed to
+    extended."""
+    smallest, lowest, highest = math.inf, math.inf, -math.inf
+    for i in range(intervals + 1):
+        arm = actuator_length_and_arm(EXTENDED_ANGLE * i / intervals, c, o)[1]
+        smallest, lowest, highest = min(smallest, abs(arm)), min(lowest, arm), max(highest, arm)
+    return smallest, lowest, highest
+
+
+@kernel
 def actuator_length_and_arm(alpha: float, c: np.ndarray, o: int) -> tuple[float, float]:
     """Actuator length l (m) and torque arm r = dl/dalpha (m/rad) at gear angle ``alpha``."""
     rho, phase = c[o + _RHO], c[o + _BETA] - alpha
     gx, gy = rho * math.cos(phase), rho * math.sin(phase)
     dx, dy = gx - c[o + _SX], gy - c[o + _SY]
-    length = math.hypot(dx, dy)
+    length = math.sqrt(dx * dx + dy * dy)  # m (not hypot: lengths of metres, and a sqrt is cheaper)
     # d(g)/dalpha = rho (sin(phase), -cos(phase))
     return length, (dx * rho * math.sin(phase) - dy * rho * math.cos(phase)) / length
 
@@ -130,11 +141,11 @@ class Actuator:
         self.length_extended = self.length_and_arm(EXTENDED_ANGLE)[0]
         self.full_stroke = abs(self.length_extended - self.length_retracted)
         self.lengthens = self.length_extended > self.length_retracted
-        arms = [self.length_and_arm(EXTENDED_ANGLE * i / 180)[1] for i in range(181)]
-        if min(abs(a) for a in arms) < MIN_TORQUE_ARM or min(arms) * max(arms) <= 0:
+        smallest, lowest, highest = torque_arm_range(self.constants, 0, 180)
+        if smallest < MIN_TORQUE_ARM or lowest * highest <= 0:
             raise ParameterError(
                 f"{self.prefix}: the actuator attachment (actuator_gear_attachment_radius/_angle, "
-                f"actuator_structure_x/_y) gives a torque arm from {min(arms):.4f} to {max(arms):.4f} m over the "
+                f"actuator_structure_x/_y) gives a torque arm from {lowest:.4f} to {highest:.4f} m over the "
                 f"extension; it must keep one sign with |r| >= {MIN_TORQUE_ARM} m (no toggle)"
             )
         cap = math.pi / 4.0 * self.bore**2

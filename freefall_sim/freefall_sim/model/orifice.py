@@ -91,7 +91,8 @@ def orifice_pressure_drop(flow: float, c: np.ndarray, o: int) -> float:
     """Pressure drop (Pa) for a signed flow (m^3/s) across the orifice whose ORIFICE_CONSTANTS start at c[o]."""
     if c[o] != 0.0:  # sharp-edged
         # dp = rho/2 Q |Q| / (Cd A)^2 with Cd -> delta sqrt(Re) below Re ~ 9: dp = k Q sqrt(Q^2 + Q_lam^2)
-        return c[o + 1] * flow * math.hypot(flow, c[o + 2])
+        # (sqrt, not hypot: flows are far from overflow, and libm's hypot costs several times a sqrt)
+        return c[o + 1] * flow * math.sqrt(flow * flow + c[o + 2] * c[o + 2])
     magnitude = abs(flow)
     if magnitude == 0.0:
         return 0.0

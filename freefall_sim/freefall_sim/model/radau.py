@@ -88,10 +88,11 @@ def lu_factor(a: np.ndarray, pivots: np.ndarray) -> None:
                 a[k, j], a[p, j] = a[p, j], a[k, j]
         if a[k, k] == 0:
             continue
+        inverse = 1.0 / a[k, k]
         for i in range(k + 1, n):
-            a[i, k] /= a[k, k]
-            factor = a[i, k]
-            if factor != 0:
+            if a[i, k] != 0:  # the rig's matrices are sparse: most rows have nothing to eliminate
+                factor = a[i, k] * inverse
+                a[i, k] = factor
                 for j in range(k + 1, n):
                     a[i, j] -= factor * a[k, j]
 
