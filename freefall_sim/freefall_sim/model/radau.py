@@ -74,21 +74,34 @@ STATUS_OK, STATUS_STEP_TOO_SMALL = 0, 1
 
 
 @kernel
+def _magnitude(x: complex) -> float:
+    """|re| + |im| of ``x`` (|x| for a real one)."""
+    return abs(x.real) + abs(x.imag)
+
+
+@kernel
 def lu_factor(a: np.ndarray, pivots: np.ndarray) -> None:
-    """LU decomposition with partial pivoting of the square matrix ``a`` (real or complex), in place."""
+    """LU decomposition with partial pivoting of the square matrix ``a`` (real or complex), in place.
+
+    The pivot is the entry largest in |re| + |im| (as LAPACK chooses complex pivots: no hypot per entry). The
+    diagonal keeps the *reciprocals* of U's diagonal, so that a solve multiplies (complex divisions are slow);
+    a zero pivot leaves inf there, and a solve then gives a non-finite result (the step is rejected)."""
     n = a.shape[0]
     for k in range(n):
-        p = k
+        p, largest = k, _magnitude(a[k, k])
         for i in range(k + 1, n):
-            if abs(a[i, k]) > abs(a[p, k]):
-                p = i
+            size = _magnitude(a[i, k])
+            if size > largest:
+                p, largest = i, size
         pivots[k] = p
         if p != k:
             for j in range(n):
                 a[k, j], a[p, j] = a[p, j], a[k, j]
         if a[k, k] == 0:
+            a[k, k] = math.inf  # singular: a solve gives a non-finite result
             continue
         inverse = 1.0 / a[k, k]
+        a[k, k] = inverse
         for i in range(k + 1, n):
             if a[i, k] != 0:  # the rig's matrices are sparse: most rows have nothing to eliminate
                 factor = a[i, k] * inverse
@@ -99,7 +112,7 @@ def lu_factor(a: np.ndarray, pivots: np.ndarray) -> None:
 
 @kernel
 def lu_solve(lu: np.ndarray, pivots: np.ndarray, b: np.ndarray) -> None:
-    """Solve ``lu x = b`` in place in ``b`` with the output of :func:`lu_factor`."""
+    """Solve ``lu x = b`` in place in ``b`` with the output of :func:`lu_factor` (reciprocal diagonal)."""
     n = lu.shape[0]
     for k in range(n):
         p = pivots[k]
@@ -111,7 +124,7 @@ def lu_solve(lu: np.ndarray, pivots: np.ndarray, b: np.ndarray) -> None:
     for i in range(n - 1, -1, -1):
         for j in range(i + 1, n):
             b[i] -= lu[i, j] * b[j]
-        b[i] /= lu[i, i]
+        b[i] *= lu[i, i]  # the reciprocal of U's diagonal entry
 
 
 @kernel
@@ -185,13 +198,14 @@ def _decompose(
 def _solve(
     lu: np.ndarray,
     pivots: np.ndarray,
-    shift: complex,
+    inverse_shift: complex,
     jac: np.ndarray,
     read: np.ndarray,
     unread: np.ndarray,
     b: np.ndarray,
 ) -> None:
-    """Solve (shift - J) x = b in place in ``b``, with ``lu`` the factors of its ``read`` rows and columns.
+    """Solve (shift - J) x = b in place in ``b``, with ``lu`` the factors of its ``read`` rows and columns and
+    ``inverse_shift`` = 1 / shift.
 
     No derivative reads an ``unread`` state (an energy quadrature): its column of J is zero, so the read states
     solve on their own and each unread one follows by substitution, shift x_q - J_qr x_r = b_q."""
@@ -206,7 +220,7 @@ def _solve(
         total = b[q]
         for i in range(m):
             total += jac[q, read[i]] * x[i]
-        b[q] = total / shift
+        b[q] = total * inverse_shift
 
 
 @kernel
@@ -253,8 +267,8 @@ def _newton(
             g2 = TI[2, 0] * stage_f[0, i] + TI[2, 1] * stage_f[1, i] + TI[2, 2] * stage_f[2, i]
             real_rhs[i] = g0 - GAMMA / h * w[0, i]
             complex_rhs[i] = complex(g1, g2) - MU_COMPLEX / h * complex(w[1, i], w[2, i])
-        _solve(lu_real, pivots_real, GAMMA / h, jac, read, unread, real_rhs)
-        _solve(lu_complex, pivots_complex, MU_COMPLEX / h, jac, read, unread, complex_rhs)
+        _solve(lu_real, pivots_real, h / GAMMA, jac, read, unread, real_rhs)
+        _solve(lu_complex, pivots_complex, h / MU_COMPLEX, jac, read, unread, complex_rhs)
         for i in range(n):
             dw[0, i] = real_rhs[i]
             dw[1, i] = complex_rhs[i].real
@@ -361,12 +375,12 @@ def radau_step(
         for i in range(n):
             error[i] = f[i] + (ERROR_WEIGHTS[0] * z[0, i] + ERROR_WEIGHTS[1] * z[1, i] + ERROR_WEIGHTS[2] * z[2, i]) / h
         correction = error.copy()
-        _solve(lu_real, pivots_real, GAMMA / h, jac, read, unread, error)
+        _solve(lu_real, pivots_real, h / GAMMA, jac, read, unread, error)
         if work[S_REJECTED] != 0.0 or work[S_HAS_POLY] == 0.0:  # first or rejected step: filter once more
             filtered = rig_rhs(t, y + error, c)
             for i in range(n):
                 error[i] = filtered[i] + correction[i] - f[i]
-            _solve(lu_real, pivots_real, GAMMA / h, jac, read, unread, error)
+            _solve(lu_real, pivots_real, h / GAMMA, jac, read, unread, error)
         error_norm = _rms(error, scale)
         safety = 0.9 * (2 * NEWTON_MAXITER + 1) / (2 * NEWTON_MAXITER + iterations)
         if error_norm > 1.0:
