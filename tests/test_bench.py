@@ -27,6 +27,10 @@ def test_bench_model_measures_every_solver_on_the_same_extension():
         assert all(s["solver_steps"] > 0 and s["real_time_ratio"] > 0 for s in solvers.values())
 
 
-def test_bench_sweep_compares_serial_and_parallel_on_the_same_cases():
+def test_bench_sweep_compares_serial_local_and_a_dask_cluster_on_the_same_cases():
     figures = bench("sweep")
-    assert figures["serial"]["cases_per_second"] > 0 and figures["parallel"]["cases_per_second"] > 0
+    assert {figures[way]["cases"] for way in ("serial", "parallel", "dask")} == {200}
+    assert all(figures[way]["cases_per_second"] > 0 for way in ("serial", "parallel", "dask"))
+    share = figures["targets"]["dask_share_of_local"]
+    assert share["value"] == figures["dask"]["cases_per_second"] / figures["parallel"]["cases_per_second"]
+    assert share["met"] == (share["value"] >= 0.8)

@@ -1,7 +1,5 @@
 """Optimisation (the paper's Section 5) and envelope sweeps on the model, with the monitor's checks."""
 
-from pathlib import Path
-
 import pytest
 
 from freefall_studies.cases import StudyError
@@ -176,58 +174,18 @@ def test_actuator_sizing_meets_its_margin_and_sets_the_nominal_bores():
         assert area(double.bore) / area(sizing.bore) == pytest.approx(2.0, rel=1e-4)
 
 
-def test_a_sweep_on_a_dask_cluster_started_from_the_command_line_gives_the_local_numbers(tmp_path):
-    """A scheduler and two worker processes, started as the README says, on loopback over TCP."""
-    import json
-    import shutil
-    import subprocess
-    import sys
-    import time
+def test_a_sweep_on_a_dask_cluster_started_from_the_command_line_gives_the_local_numbers():
+    """A scheduler and two worker processes, started with the dask command as the README says, on loopback over
+    TCP."""
+    from freefall_studies.cluster import loopback_cluster
 
-    dask = shutil.which("dask", path=str(Path(sys.executable).parent))
-    assert dask, "the dask command of the rig's environment"
-    address_file = tmp_path / "scheduler.json"
-    scheduler = subprocess.Popen(
-        [
-            dask,
-            "scheduler",
-            "--host",
-            "127.0.0.1",
-            "--port",
-            "0",
-            "--no-dashboard",
-            "--scheduler-file",
-            str(address_file),
-        ],
-        stdout=subprocess.DEVNULL,
-        stderr=subprocess.DEVNULL,
-    )
-    workers = None
-    try:
-        deadline = time.monotonic() + 60
-        while not address_file.exists() and time.monotonic() < deadline:
-            time.sleep(0.1)
-        address = json.loads(address_file.read_text())["address"]
+    points = lhs_cases([parse_axis("airspeed=60:130"), parse_axis("roll-deg=-4:4")], 12, seed=11)
+    with loopback_cluster(2) as address:
         assert address.startswith("tcp://127.0.0.1:")
-        workers = subprocess.Popen(
-            [dask, "worker", address, "--nworkers", "2", "--nthreads", "1", "--no-dashboard", "--host", "127.0.0.1"],
-            stdout=subprocess.DEVNULL,
-            stderr=subprocess.DEVNULL,
-        )
-        from dask.distributed import Client
-
-        with Client(address) as client:
-            client.wait_for_workers(2, timeout=60)
-        points = lhs_cases([parse_axis("airspeed=60:130"), parse_axis("roll-deg=-4:4")], 12, seed=11)
         on_cluster = run_sweep(points, scheduler=address)
-        local = run_sweep(points, workers=1)
-        assert on_cluster.cases == local.cases  # every case, in order, bit for bit
-        assert on_cluster.fingerprint == local.fingerprint
-    finally:
-        for process in (workers, scheduler):
-            if process is not None:
-                process.terminate()
-                process.wait(timeout=30)
+    local = run_sweep(points, workers=1)
+    assert on_cluster.cases == local.cases  # every case, in order, bit for bit
+    assert on_cluster.fingerprint == local.fingerprint
 
 
 def test_batches_cover_every_case_once_in_order():

@@ -57,6 +57,14 @@ def cpu_load(processes: int) -> Iterator[None]:
             hog.wait()
 
 
+def judged(name: str, value: float, target: float, at_least: bool = True, unit: str = "") -> dict:
+    """A figure against its target (``at_least``: the figure must reach it, else stay below it), printed."""
+    met = value >= target if at_least else value < target
+    sign = ">=" if at_least else "<"
+    print(f"target {name}: {value:.4g}{unit} (target {sign} {target:g}{unit}): {'met' if met else 'NOT met'}")
+    return {"value": value, "target": target, "at_least": at_least, "met": met}
+
+
 def run(args: argparse.Namespace) -> int:
     """Run one benchmark; always 0 unless the benchmark itself could not run."""
     if args.repeat < 1:
@@ -91,7 +99,7 @@ def bench_model(repeat: int) -> dict:
     from freefall_sim.model.simulation import DEFAULT_METHOD
 
     cases = {"nominal (20 C)": {}, "cold fluid (-40 C)": {"fluid.temperature": -40.0}}
-    figures: dict = {"target": "nominal run >= 100x faster than real time", "cases": {}}
+    figures: dict = {"cases": {}}
     print(f"freefall bench model: median of {repeat} runs per line (wall s; simulated s per wall s)")
     print(
         f"{'case':<20} {'solver':<11} {'wall (s)':>9} {'sim (s)':>8} {'x real time':>12} {'steps':>6} "
@@ -102,6 +110,7 @@ def bench_model(repeat: int) -> dict:
         flight = params.nominal_flight()
         rows = {}
         for method in (DEFAULT_METHOD, "scipy-Radau", "RK45"):
+            run_extension(params, flight, method=method)  # warm-up: compiled code loaded, caches filled
             runs = [run_extension(params, flight, method=method) for _ in range(repeat)]
             wall = statistics.median(r.wall_time for r in runs)
             last = runs[-1]
@@ -123,10 +132,15 @@ def bench_model(repeat: int) -> dict:
                 f"{row['nose_extension_time']:.4f} s / {row['nose_kinetic_energy_at_lock']:.3f} J"
             )
         figures["cases"][case] = rows
-    ratio = figures["cases"]["nominal (20 C)"][DEFAULT_METHOD]["real_time_ratio"]
-    verdict = "met" if ratio >= 100 else "NOT met"
-    print(f"target: {figures['target']}: {verdict} ({ratio:.0f}x)")
-    figures["target_met"] = ratio >= 100
+    nominal, cold = (
+        figures["cases"]["nominal (20 C)"][DEFAULT_METHOD],
+        figures["cases"]["cold fluid (-40 C)"][DEFAULT_METHOD],
+    )
+    figures["targets"] = {
+        "nominal_real_time_ratio": judged("nominal x real time", nominal["real_time_ratio"], 1000.0, unit="x"),
+        "nominal_speedup_vs_rk45": judged("nominal vs RK45", nominal["speedup_vs_rk45"], 12.0, unit="x"),
+        "cold_real_time_ratio": judged("cold fluid x real time", cold["real_time_ratio"], 4000.0, unit="x"),
+    }
     return figures
 
 
@@ -197,9 +211,7 @@ def bench_node(repeat: int) -> dict:
     from freefall_rig.client import stamp_seconds
     from freefall_rig.launching import lease_domain
 
-    figures: dict = {
-        "targets": {"lateness_p99_ms": 2.0, "cpu_share_percent": 25.0, "command_latency_ms": "one tick (10 ms) + 2 ms"}
-    }
+    figures: dict = {}
     log_dir = Path(tempfile.mkdtemp(prefix="freefall-bench-"))
     samples = max(repeat, 3) * 8
     print(f"freefall bench node: freefall_sim at 100 Hz (logs in {log_dir})")
@@ -247,14 +259,11 @@ def bench_node(repeat: int) -> dict:
             proc.stop()
     fast = {"simulated_s": simulated, "wall_s": wall, "sim_seconds_per_wall_second": simulated / wall}
     figures.update(realtime=realtime, fast=fast)
-    print(
-        f"realtime: tick lateness median {median_late:.3f} ms, p99 {p99_late:.3f} ms (target < 2 ms), "
-        f"{overruns:.0f} overruns"
-    )
-    print(f"realtime: CPU {cpu:.1f}% of one core during an extension (target < 25%)")
+    print(f"realtime: tick lateness median {median_late:.3f} ms, p99 {p99_late:.3f} ms, {overruns:.0f} overruns")
+    print(f"realtime: CPU {cpu:.1f}% of one core during an extension")
     print(
         f"realtime: release -> first IN_TRANSIT state: median {realtime['command_latency_median_ms']:.1f} ms, "
-        f"max {latencies[-1]:.1f} ms over {len(latencies)} (target < 12 ms)"
+        f"max {latencies[-1]:.1f} ms over {len(latencies)}"
     )
     print(
         f"baseline: the same through a node that answers at once (rclpy and DDS only): median "
@@ -265,6 +274,11 @@ def bench_node(repeat: int) -> dict:
         f"fast: {simulated:.2f} s simulated in {wall:.2f} s wall = {fast['sim_seconds_per_wall_second']:.1f} "
         "sim s per wall s"
     )
+    figures["targets"] = {
+        "lateness_p99_ms": judged("tick lateness p99", p99_late, 1.0, at_least=False, unit=" ms"),
+        "cpu_share_percent": judged("CPU share", cpu, 8.0, at_least=False, unit=" %"),  # 7-8 % when it was set
+        "command_latency_max_ms": judged("release -> IN_TRANSIT max", latencies[-1], 12.0, at_least=False, unit=" ms"),
+    }
     return figures
 
 
@@ -348,40 +362,92 @@ def bench_monitor(repeat: int) -> dict:
             sim.stop()
             monitor.stop()
     shutil.rmtree(log_dir, ignore_errors=True)
-    print(f"  monitor at 100 Hz with recording: {cpu:.1f}% of one core over a {wall:.1f} s extension (target < 20%)")
-    return {"writer": writer_figures, "monitor_cpu_percent": cpu, "target_cpu_percent": 20.0}
+    print(f"  monitor at 100 Hz with recording: {cpu:.1f}% of one core over a {wall:.1f} s extension")
+    fast = _fast_recording()
+    print(
+        f"  fast mode with the monitor recording: {fast['simulated_s']:.2f} s simulated in {fast['wall_s']:.2f} s "
+        f"wall = {fast['sim_seconds_per_wall_second']:.1f} sim s per wall s; {fast['recorded_states']} states "
+        f"recorded of {fast['ticks']} ticks"
+    )
+    targets = {
+        "monitor_cpu_percent": judged("monitor CPU at 100 Hz recording", cpu, 10.0, at_least=False, unit=" %"),
+        "fast_sim_seconds_per_wall_second": judged(
+            "fast mode with recording", fast["sim_seconds_per_wall_second"], 50.0, unit=" sim s/s"
+        ),
+        "fast_every_tick_recorded": judged("fast mode ticks recorded", fast["recorded_states"] / fast["ticks"], 1.0),
+    }
+    return {"writer": writer_figures, "monitor_cpu_percent": cpu, "fast": fast, "targets": targets}
+
+
+def _fast_recording() -> dict:
+    """Both nodes in fast mode, the monitor recording: one extension's sim seconds per wall second, and how
+    many of the sim's ticks the bag holds (every one, from the first tick to the report)."""
+    import tempfile
+    import time
+    from pathlib import Path
+
+    from freefall_common.names import RIG_STATE
+    from freefall_monitor.reading import read_messages
+    from freefall_rig.client import stamp_seconds
+    from freefall_rig.rig import Rig
+
+    work = Path(tempfile.mkdtemp(prefix="freefall-bench-"))
+    with Rig("fast", bag_dir=work / "bag") as rig:
+        released_at, began = rig.sim_now(), time.monotonic()
+        rig.release()
+        report = rig.wait_report()
+        wall = time.monotonic() - began
+        locked_at = max(stamp_seconds(event.lock_time) for event in report.events)
+    stamps = [stamp_seconds(m.header.stamp) for _, _, m in read_messages(work / "bag", {RIG_STATE})]
+    tick = 0.01  # s, the sim's default tick
+    ticks = round((max(stamps) - min(stamps)) / tick) + 1
+    return {
+        "simulated_s": locked_at - released_at,
+        "wall_s": wall,
+        "sim_seconds_per_wall_second": (locked_at - released_at) / wall,
+        "recorded_states": len(set(stamps)),
+        "ticks": ticks,
+    }
 
 
 def bench_sweep(repeat: int) -> dict:
-    """Cases per second of an envelope sweep, serial vs parallel on the local cores (same cases)."""
+    """Cases per second of an envelope sweep on the same cases: serially, on the local cores, and on a Dask
+    cluster of as many single-threaded worker processes on loopback (TCP, started with the dask command)."""
     import os
     import time
 
+    from freefall_studies.cluster import loopback_cluster
     from freefall_studies.sweep import lhs_cases, parse_axis, run_sweep
 
     axes = [
         parse_axis(a)
         for a in ("airspeed=60:130", "altitude=0:4500", "roll-deg=-5:5", "load_factor=0.8:1.4", "temperature=0:40")
     ]
-    count = 8 * max(repeat, 2)
+    count = 200 * repeat
     points = lhs_cases(axes, count, seed=1)
-    figures = {}
-    for label, workers in (("serial", 1), ("parallel", os.cpu_count() or 1)):
+    cores = os.cpu_count() or 1
+    print(f"freefall bench sweep: {count} Latin-hypercube cases over 5 axes")
+    figures: dict = {}
+
+    def measure(label: str, workers: int, scheduler: str | None = None) -> None:
         began = time.perf_counter()
-        run_sweep(points, workers=workers)
+        run_sweep(points, workers=workers, scheduler=scheduler)
         wall = time.perf_counter() - began
         figures[label] = {"workers": workers, "cases": count, "wall_s": wall, "cases_per_second": count / wall}
-    figures["speedup"] = figures["parallel"]["cases_per_second"] / figures["serial"]["cases_per_second"]
-    figures["projected_1000_case_s"] = 1000 / figures["parallel"]["cases_per_second"]
-    figures["target"] = "1,000 cases in under 60 s"
-    print(f"freefall bench sweep: {count} Latin-hypercube cases over 5 axes")
-    for label in ("serial", "parallel"):
         row = figures[label]
-        print(f"  {label:<8} {row['workers']} worker(s): {row['cases_per_second']:.2f} cases/s ({row['wall_s']:.1f} s)")
-    print(
-        f"  speed-up {figures['speedup']:.2f}x; 1,000 cases would take {figures['projected_1000_case_s']:.0f} s "
-        f"(target < 60 s: {'met' if figures['projected_1000_case_s'] < 60 else 'NOT met'})"
-    )
+        print(f"  {label:<8} {workers} worker(s): {row['cases_per_second']:.1f} cases/s ({wall:.1f} s)")
+
+    measure("serial", 1)
+    measure("parallel", cores)
+    with loopback_cluster(cores) as address:
+        measure("dask", cores, scheduler=address)
+    figures["speedup"] = figures["parallel"]["cases_per_second"] / figures["serial"]["cases_per_second"]
+    figures["dask_share_of_local"] = figures["dask"]["cases_per_second"] / figures["parallel"]["cases_per_second"]
+    per_minute = 60 * figures["parallel"]["cases_per_second"]
+    figures["targets"] = {
+        "local_cases_per_minute": judged(f"cases per minute on {cores} local workers", per_minute, 10_000.0),
+        "dask_share_of_local": judged("Dask cluster / local throughput", figures["dask_share_of_local"], 0.8),
+    }
     return figures
 
 

@@ -24,7 +24,7 @@ from collections.abc import Callable
 import numpy as np
 
 from freefall_sim.model.jit import kernel
-from freefall_sim.model.system import lock_reached, moving_gear_peaks, rig_rhs
+from freefall_sim.model.system import lock_reached, moving_gear_peaks, rig_rhs, rig_rhs_into
 
 
 def _coefficients() -> tuple[np.ndarray, np.ndarray, np.ndarray, float, complex, np.ndarray, np.ndarray]:
@@ -156,6 +156,7 @@ def finite_difference_jacobian(
     jac[:, :] = 0.0
     shifted = y.copy()
     steps = np.empty(n)
+    diff = np.empty(n)
     for j in range(n):
         steps[j] = 1.5e-8 * max(abs(y[j]), typical[j])
     for group in range(groups):
@@ -164,7 +165,7 @@ def finite_difference_jacobian(
         for j in range(n):
             if group_of[j] == group:
                 steps[j] = shifted[j] - y[j]  # the step actually taken in floating point
-        diff = rig_rhs(t, shifted, c)
+        rig_rhs_into(t, shifted, c, diff)
         for j in range(n):
             if group_of[j] == group:
                 for i in range(n):
@@ -249,6 +250,7 @@ def _newton(
         for i in range(n):
             w[k, i] = TI[k, 0] * z[0, i] + TI[k, 1] * z[1, i] + TI[k, 2] * z[2, i]
     stage_f = np.empty((3, n))
+    stage_y = np.empty(n)
     real_rhs = np.empty(n)
     complex_rhs = np.empty(n, dtype=np.complex128)
     dw = np.empty((3, n))
@@ -256,7 +258,9 @@ def _newton(
     rate = -1.0
     for iteration in range(NEWTON_MAXITER):
         for k in range(3):
-            stage_f[k] = rig_rhs(t + NODES[k] * h, y + z[k], c)
+            for i in range(n):
+                stage_y[i] = y[i] + z[k, i]
+            rig_rhs_into(t + NODES[k] * h, stage_y, c, stage_f[k])
         for k in range(3):
             for i in range(n):
                 if not math.isfinite(stage_f[k, i]):
@@ -405,7 +409,7 @@ def radau_step(
                 poly[i, k] = DENSE[k, 0] * z[0, i] + DENSE[k, 1] * z[1, i] + DENSE[k, 2] * z[2, i]
         y[:] = y_new
         work[S_T] = t + h
-        f[:] = rig_rhs(t + h, y, c)
+        rig_rhs_into(t + h, y, c, f)
         work[S_H_PREVIOUS] = h
         work[S_ERROR_PREVIOUS] = error_norm
         work[S_HAS_POLY] = 1.0

@@ -528,7 +528,15 @@ def moving_gear_peaks(y: np.ndarray, c: np.ndarray, peaks: np.ndarray) -> None:
 @kernel
 def rig_rhs(t: float, y: np.ndarray, c: np.ndarray) -> np.ndarray:
     """dy/dt of the whole rig at state ``y`` for the constants ``c`` (FreefallSystem.pack)."""
-    dy = np.zeros(STATE_SIZE)
+    dy = np.empty(STATE_SIZE)
+    rig_rhs_into(t, y, c, dy)
+    return dy
+
+
+@kernel
+def rig_rhs_into(t: float, y: np.ndarray, c: np.ndarray, dy: np.ndarray) -> None:
+    """:func:`rig_rhs` written into ``dy`` (the integrator's inner loops allocate nothing)."""
+    dy[:] = 0.0
     hydraulics = c[C_HYDRAULICS] != 0.0
     p_manifold = storage_pressure(
         y[MANIFOLD], c[C_MANIFOLD_VOLUME], c[C_MANIFOLD_BULK_MODULUS], c[C_CAVITATION_PRESSURE], c[C_PRESSURE_KNEE]
@@ -575,4 +583,3 @@ def rig_rhs(t: float, y: np.ndarray, c: np.ndarray) -> np.ndarray:
         friction, inertance = tube_friction_and_inertance(q_return, c, C_RETURN_TUBE)
         dy[MANIFOLD] = manifold_inflow - q_return
         dy[Q_RETURN] = (p_manifold - c[C_RESERVOIR_PRESSURE] - friction) / inertance
-    return dy
