@@ -66,3 +66,39 @@ def test_compiled_radau_matches_scipys_radau(overrides):
         assert gear.locked
         assert gear.extension_time == pytest.approx(scipys.gears[gear_id].extension_time, rel=2e-5)
         assert gear.kinetic_energy_at_lock == pytest.approx(scipys.gears[gear_id].kinetic_energy_at_lock, rel=1e-4)
+
+
+@pytest.mark.parametrize(
+    ("f", "a", "b", "root"),
+    [
+        (lambda t: math.cos(t) - 0.5, 0.0, 2.0, math.pi / 3),  # smooth
+        (lambda t: 1e-9 * (0.3 - t), 0.0, 1.0, 0.3),  # nearly flat: the bracket still closes
+        (lambda t: (0.7 - t) ** 3, 0.0, 1.0, 0.7),  # a triple root: regula falsi alone would crawl
+        (lambda t: 1.0 if t < 0.25 else -1.0, 0.0, 1.0, 0.25),  # a jump
+    ],
+)
+def test_the_lock_crossing_is_found_to_its_tolerance_from_the_lock_side(f, a, b, root):
+    from freefall_sim.model.simulation import LOCK_TIME_TOLERANCE, crossing
+
+    found = crossing(f, a, b)
+    assert abs(found - root) <= 2 * LOCK_TIME_TOLERANCE
+    assert f(found) <= 0.0  # the instant returned is at or past the lock, never short of it
+
+
+def test_a_sim_running_the_compiled_radau_never_imports_scipys_integrators():
+    """scipy.integrate costs a third of a second at every node start; only the comparison methods need it."""
+    import subprocess
+    import sys
+
+    script = (
+        "import sys\n"
+        "import freefall_sim.sim_node\n"
+        "from freefall_sim.model import load_nominal\n"
+        "from freefall_sim.model.extension import run_extension\n"
+        "p = load_nominal()\n"
+        "assert run_extension(p, p.nominal_flight()).gears['nose_gear'].locked\n"
+        "print(sorted(m for m in sys.modules if m.startswith(('scipy.integrate', 'scipy.optimize'))))\n"
+    )
+    result = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True, timeout=120)
+    assert result.returncode == 0, result.stderr
+    assert result.stdout.strip() == "[]"

@@ -23,12 +23,12 @@ read from each step's interpolant at PEAK_SAMPLES points, up to a lock inside th
 
 from __future__ import annotations
 
+import functools
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import numpy as np
-from scipy.integrate import BDF, LSODA, RK45, OdeSolver, Radau
-from scipy.optimize import brentq
 
 from freefall_common.flight import FlightCondition
 from freefall_common.gears import GEAR_IDS
@@ -53,9 +53,13 @@ from freefall_sim.model.system import (
     rig_rhs,
 )
 
+if TYPE_CHECKING:
+    from scipy.integrate import OdeSolver
+
 Interpolant = Callable[[float], np.ndarray]  # a solver step's dense output: t (s) -> state
-SCIPY_METHODS = {"scipy-Radau": Radau, "BDF": BDF, "LSODA": LSODA, "RK45": RK45}
+SCIPY_METHODS = ("scipy-Radau", "BDF", "LSODA", "RK45")  # scipy.integrate's, imported only when asked for
 METHODS = ("Radau", *SCIPY_METHODS)  # "Radau": the compiled Radau IIA
+LOCK_TIME_TOLERANCE = 1e-12  # s, of a down-lock's instant located inside a step
 DEFAULT_RTOL = 1e-3
 DEFAULT_METHOD = "Radau"  # L-stable: steps over the lightly damped line modes once they have rung down
 PEAK_SAMPLES = 8  # points of each step's interpolant at which the peaks are read (besides its start)
@@ -88,6 +92,34 @@ class GearHistory:
     peak_angular_velocity: float = 0.0  # rad/s
     peak_pressure: float = 0.0  # Pa abs, highest chamber pressure
     audit: dict[str, float] | None = None  # energy terms at the lock (J)
+
+
+def _margin_at(margin: Callable[[np.ndarray, int], float], interpolant: Interpolant, index: int, t: float) -> float:
+    return margin(interpolant(t), index)
+
+
+def crossing(f: Callable[[float], float], a: float, b: float, tolerance: float = LOCK_TIME_TOLERANCE) -> float:
+    """Where ``f`` crosses zero in [a, b], given f(a) > 0 >= f(b), to ``tolerance`` (regula falsi, Illinois
+    variant: the bracket always holds the crossing and shrinks superlinearly for a smooth ``f``)."""
+    fa, fb = f(a), f(b)
+    side = 0
+    for _ in range(200):
+        if fb == 0.0 or b - a <= tolerance:
+            break
+        x = (a * fb - b * fa) / (fb - fa)
+        x = min(max(x, a + 0.5 * tolerance), b - 0.5 * tolerance)  # a point strictly inside, however flat f is
+        fx = f(x)
+        if fx > 0.0:
+            a, fa = x, fx
+            if side == 1:
+                fb *= 0.5
+            side = 1
+        else:
+            b, fb = x, fx
+            if side == -1:
+                fa *= 0.5
+            side = -1
+    return b
 
 
 def absolute_tolerances(scale: float = 1.0) -> np.ndarray:
@@ -294,6 +326,8 @@ class Simulation:
         def fun(t: float, y: np.ndarray) -> np.ndarray:
             return rig_rhs(t, y, constants)
 
+        import scipy.integrate
+
         options = {"rtol": self.rtol, "atol": self.atol}
         if self.method in ("BDF", "scipy-Radau"):
 
@@ -301,7 +335,8 @@ class Simulation:
                 return grouped_jacobian(t, y, constants, COLUMN_GROUPS, JACOBIAN_PATTERN, TYPICAL_MAGNITUDES)
 
             options["jac"] = jac
-        return SCIPY_METHODS[self.method](fun, self._tau, self.y, np.inf, **options)
+        solver = {"scipy-Radau": "Radau"}.get(self.method, self.method)
+        return getattr(scipy.integrate, solver)(fun, self._tau, self.y, np.inf, **options)
 
     def _step(self, tau_end: float) -> None:
         """Step towards ``tau_end``: the compiled Radau steps until a step ends there or reaches a down-lock
@@ -343,7 +378,7 @@ class Simulation:
             if margin(y_old, index) <= 0.0:
                 t_lock = t_old
             else:
-                t_lock = brentq(lambda t, i=index: margin(interpolant(t), i), t_old, t_new, xtol=1e-12, rtol=1e-12)
+                t_lock = crossing(functools.partial(_margin_at, margin, interpolant, index), t_old, t_new)
             if earliest is None or t_lock < earliest[0]:
                 earliest = (t_lock, index)
         return earliest
