@@ -199,6 +199,25 @@ def _baseline_latencies(lease: DomainLease, log_dir: Path, count: int) -> list[f
         baseline.stop()
 
 
+BARE_THREAD = """
+import json, threading, time
+wake, late, due = threading.Event(), [], time.monotonic()
+for _ in range({ticks}):
+    due += 0.01
+    delay = due - time.monotonic()
+    if delay > 0:
+        wake.wait(delay)
+    late.append(max(time.monotonic() - due, 0.0))
+print(json.dumps(sorted(late)))
+"""
+
+
+def _bare_thread(ticks: int) -> subprocess.Popen:
+    """A process that only wakes on a 100 Hz schedule as the sim's realtime loop does (an Event wait until each
+    due time) and prints its sorted lateness (s): what this machine gives any such thread."""
+    return subprocess.Popen([sys.executable, "-c", BARE_THREAD.format(ticks=ticks)], stdout=subprocess.PIPE, text=True)
+
+
 def bench_node(repeat: int) -> dict:
     """freefall_sim at 100 Hz: realtime tick lateness, CPU share, command-to-effect latency (and the same
     measured against a node that answers at once: rclpy's floor); fast-mode speed."""
@@ -222,6 +241,7 @@ def bench_node(repeat: int) -> dict:
             latencies = _release_latencies(client, samples)
             client.reset()
             node = psutil.Process(proc.pid)
+            bare_thread = _bare_thread(600)  # beside the extension: the same machine at the same time
             cpu_before, wall_before = node.cpu_times(), time.monotonic()
             client.release()
             client.wait_for_state(lambda s: all(g.phase == 2 for g in s.gears), 30, "all gears down-locked")
@@ -235,7 +255,10 @@ def bench_node(repeat: int) -> dict:
         finally:
             client.close()
             proc.stop()
+        bare = json.loads(bare_thread.communicate(timeout=30)[0])
         realtime = {
+            "bare_thread_lateness_median_ms": statistics.median(bare) * 1e3,
+            "bare_thread_lateness_p99_ms": bare[int(0.99 * (len(bare) - 1))] * 1e3,
             "lateness_median_ms": median_late,
             "lateness_p99_ms": p99_late,
             "overruns": overruns,
@@ -260,6 +283,11 @@ def bench_node(repeat: int) -> dict:
     fast = {"simulated_s": simulated, "wall_s": wall, "sim_seconds_per_wall_second": simulated / wall}
     figures.update(realtime=realtime, fast=fast)
     print(f"realtime: tick lateness median {median_late:.3f} ms, p99 {p99_late:.3f} ms, {overruns:.0f} overruns")
+    print(
+        f"baseline: a process whose thread only wakes on the same 100 Hz schedule, run beside it, is late by median "
+        f"{realtime['bare_thread_lateness_median_ms']:.3f} ms, p99 {realtime['bare_thread_lateness_p99_ms']:.3f} ms "
+        f"(the machine's floor; sim p99 / bare p99 = {p99_late / realtime['bare_thread_lateness_p99_ms']:.2f})"
+    )
     print(f"realtime: CPU {cpu:.1f}% of one core during an extension")
     print(
         f"realtime: release -> first IN_TRANSIT state: median {realtime['command_latency_median_ms']:.1f} ms, "
