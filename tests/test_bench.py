@@ -8,7 +8,7 @@ import sys
 
 def bench(*argv: str) -> dict:
     result = subprocess.run(
-        [sys.executable, "-m", "freefall_cli", "bench", *argv, "--repeat", "1", "--json"],
+        [sys.executable, "-m", "freefall_cli", "bench", *argv, "--repeat", "1", "--cases", "40", "--json"],
         capture_output=True,
         text=True,
         timeout=300,
@@ -29,7 +29,7 @@ def test_bench_model_measures_every_solver_on_the_same_extension():
 
 def test_bench_sweep_compares_serial_local_and_a_dask_cluster_on_the_same_cases():
     figures = bench("sweep")
-    assert {figures[way]["cases"] for way in ("serial", "parallel", "dask")} == {200}
+    assert {figures[way]["cases"] for way in ("serial", "parallel", "dask")} == {40}
     assert all(figures[way]["cases_per_second"] > 0 for way in ("serial", "parallel", "dask"))
     share = figures["targets"]["dask_share_of_local"]
     assert share["value"] == figures["dask"]["cases_per_second"] / figures["parallel"]["cases_per_second"]

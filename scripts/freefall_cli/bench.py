@@ -31,6 +31,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     p.add_argument("target", choices=sorted(BENCHMARKS), help="what to measure")
     p.add_argument("--repeat", type=int, default=5, help="runs per case (default 5)")
     p.add_argument("--minutes", type=float, default=10.0, help="soak: how long to cycle (default 10)")
+    p.add_argument("--cases", type=int, default=1000, help="sweep: Latin-hypercube cases per way (default 1000)")
     p.add_argument("--json", action="store_true", help="print the figures as JSON")
     p.add_argument(
         "--load",
@@ -75,6 +76,10 @@ def run(args: argparse.Namespace) -> int:
         from freefall_cli.common import CliError
 
         raise CliError(f"--minutes {args.minutes:g}: allowed [0.05, 1440]")
+    if not 10 <= args.cases <= 1_000_000:
+        from freefall_cli.common import CliError
+
+        raise CliError(f"--cases {args.cases}: allowed 10..1000000")
     if not 0 <= args.load <= 64:
         from freefall_cli.common import CliError
 
@@ -83,7 +88,12 @@ def run(args: argparse.Namespace) -> int:
     with contextlib.redirect_stdout(sys.stderr) if args.json else contextlib.nullcontext(), cpu_load(args.load):
         if args.load:
             print(f"with {args.load} busy process(es) beside it")
-        figures = bench_soak(args.minutes) if args.target == "soak" else BENCHMARKS[args.target](args.repeat)
+        if args.target == "soak":
+            figures = bench_soak(args.minutes)
+        elif args.target == "sweep":
+            figures = bench_sweep(args.cases)
+        else:
+            figures = BENCHMARKS[args.target](args.repeat)
         figures["load_processes"] = args.load
     if args.json:
         json.dump(figures, sys.stdout, indent=2)
@@ -438,7 +448,7 @@ def _fast_recording() -> dict:
     }
 
 
-def bench_sweep(repeat: int) -> dict:
+def bench_sweep(count: int) -> dict:
     """Cases per second of an envelope sweep on the same cases: serially, on the local cores, and on a Dask
     cluster of as many single-threaded worker processes on loopback (TCP, started with the dask command)."""
     import os
@@ -451,7 +461,6 @@ def bench_sweep(repeat: int) -> dict:
         parse_axis(a)
         for a in ("airspeed=60:130", "altitude=0:4500", "roll-deg=-5:5", "load_factor=0.8:1.4", "temperature=0:40")
     ]
-    count = 200 * repeat
     points = lhs_cases(axes, count, seed=1)
     cores = os.cpu_count() or 1
     print(f"freefall bench sweep: {count} Latin-hypercube cases over 5 axes")
