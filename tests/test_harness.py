@@ -178,10 +178,11 @@ def test_node_dies_with_a_killed_test_run(pytester):
 
 
 def test_the_bench_latency_baseline_answers_a_release_at_once(node_process, ros_domain):
+    from freefall_cli.baseline_node import BASELINE_NODE
     from freefall_rig.client import RigClient
 
     node_process([sys.executable, "-m", "freefall_cli.baseline_node"], name="baseline")
-    with RigClient(ros_domain) as client:
+    with RigClient(ros_domain, listener=BASELINE_NODE) as client:  # commands wait for it, not for a sim
         client.wait_for_sim(30)
         assert client.reset().success
         client.wait_for(lambda: client.latest().gears[0].phase == 0, 5, "an up-locked state after the reset")
