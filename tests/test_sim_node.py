@@ -346,7 +346,8 @@ def test_fuzzed_commands_neither_crash_nor_corrupt_the_node(start_sim):
         normal_load_factor=1.0,
     )
     # commands on different topics have no order: wait until the nominal condition is in force
-    # (and a state with every gear up-locked: the stream after it is all post-reset)
+    # (and a state with every gear up-locked: the stream after it is all post-reset); on a busy machine the
+    # client trails a fast sim by up to its 10,000-state queue, hence the bound of the next wait
     nominal = client.wait_for_state(
         lambda s: (
             s.flight_condition.normal_load_factor == 1.0
@@ -356,7 +357,7 @@ def test_fuzzed_commands_neither_crash_nor_corrupt_the_node(start_sim):
             and s.flight_condition.pressure_altitude == 1524.0
             and all(g.phase == UPLOCKED for g in s.gears)
         ),
-        10,
+        60,
         "the nominal flight condition, gears up",
         after=reset_mark,
     )

@@ -154,6 +154,13 @@ def listener_matched(node: Node, publisher: Publisher, listener: str) -> bool:
     return present and publisher.get_subscription_count() >= len(infos)
 
 
+def subscribers_matched(node: Node, publisher: Publisher) -> bool:
+    """Whether ``publisher``'s topic has a subscriber and every subscriber discovered on it is matched to the
+    publisher (one matched reader says nothing of another still being matched)."""
+    infos = node.get_subscriptions_info_by_topic(publisher.topic_name)
+    return bool(infos) and publisher.get_subscription_count() >= len(infos)
+
+
 def run_node(make_node: Callable[[], Node], label: str, args: list[str] | None = None) -> int:
     """Init rclpy, build the node, spin until SIGINT/SIGTERM, tear down. 2 when the node refuses to start.
 

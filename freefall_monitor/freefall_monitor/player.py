@@ -20,12 +20,13 @@ from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPo
 from rosgraph_msgs.msg import Clock
 
 from freefall_common import names
+from freefall_common.ros import subscribers_matched
 from freefall_monitor.bag import METADATA
 from freefall_monitor.reading import RawMessage, Scan, messages
 
 DEFAULT_DEPTH = 100  # keep-last depth of the player's publishers (a slow subscriber keeps up through bursts)
 CLOCK_PERIOD = 0.01  # s of recorded time between /clock messages with --clock
-DISCOVERY_WAIT = 2.0  # s of wall time at most for subscribers to match the new publishers before the first message
+DISCOVERY_WAIT = 5.0  # s of wall time at most, by default, for subscribers to match before the first message
 DRAIN_WAIT = 0.5  # s after the last message before the publishers go (late or slow subscribers get it)
 DISCOVERY_GRACE = 0.25  # s more once every publisher has a subscriber (the others on its topic may be a moment later)
 
@@ -89,7 +90,7 @@ class BagPlayer:
     def __init__(self, node: Node, bag: Path, found: list[RawMessage], rate: float, clock: bool) -> None:
         if not 0.01 <= rate <= 1000.0:
             raise PlayError(f"--rate {rate:g}: allowed [0.01, 1000]")
-        self.found, self.rate = found, rate
+        self.node, self.found, self.rate = node, found, rate
         qos = recorded_qos(bag)
         self.publishers = {}
         for topic, msgtype in {m.topic: m.msgtype for m in found}.items():
@@ -99,16 +100,21 @@ class BagPlayer:
             self.publishers[topic] = node.create_publisher(message_class(msgtype), topic, profile)
         self.clock = node.create_publisher(Clock, "/" + names.CLOCK, DEFAULT_DEPTH) if clock else None
 
-    def wait_for_subscribers(self, stop: threading.Event) -> None:
-        """Wait (at most DISCOVERY_WAIT) until every publisher has a subscriber, so the first messages are not
-        published before anyone can receive them (DDS drops what a volatile reader was not matched for)."""
+    def wait_for_subscribers(self, stop: threading.Event, timeout: float = DISCOVERY_WAIT) -> list[str]:
+        """Wait (at most ``timeout`` s) until every publisher has a subscriber and is matched to every subscriber
+        discovered on its topic, so the first messages are not published before they can be received (DDS drops
+        what a volatile reader was not matched for). Returns the topics still unmatched when the wait ended."""
         publishers = [*self.publishers.values(), *([self.clock] if self.clock is not None else [])]
-        deadline = time.monotonic() + DISCOVERY_WAIT
-        while not stop.is_set() and time.monotonic() < deadline:
-            if all(p.get_subscription_count() > 0 for p in publishers):
+        deadline = time.monotonic() + timeout
+        while not stop.is_set():
+            unmatched = [p.topic_name for p in publishers if not subscribers_matched(self.node, p)]
+            if not unmatched:
                 stop.wait(DISCOVERY_GRACE)
-                return
+                return []
+            if time.monotonic() >= deadline:
+                return unmatched
             stop.wait(0.02)
+        return []
 
     def play_once(self, stop: threading.Event) -> int:
         """One pass over the messages; returns how many went out (fewer when ``stop`` is set)."""

@@ -56,6 +56,12 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     play.add_argument("--start", type=float, default=0.0, metavar="S", help="skip the first S seconds")
     play.add_argument("--topics", nargs="+", default=[], metavar="T", help="only these topics")
     play.add_argument("--clock", action="store_true", help="publish /clock from the recording's time (100 Hz)")
+    play.add_argument(
+        "--wait",
+        type=float,
+        metavar="S",
+        help="wait up to S s for every subscriber to match before the first message (default 5)",
+    )
     play.set_defaults(handler=run_play)
     export = sub.add_parser("export", help="one CSV per topic, flattened fields, units in the header")
     export.add_argument("bag", metavar="BAG")
@@ -283,14 +289,18 @@ def run_play(args: argparse.Namespace) -> int:
     import rclpy
     from rosbags.rosbag2 import ReaderError
 
-    from freefall_monitor.player import DRAIN_WAIT, BagPlayer, PlayError, load_messages
+    from freefall_monitor.player import DISCOVERY_WAIT, DRAIN_WAIT, BagPlayer, PlayError, load_messages
     from freefall_monitor.reading import RecordingError
+
+    wait = DISCOVERY_WAIT if args.wait is None else args.wait
 
     bag = _existing(args.bag)
     if not 0.0 <= args.start <= 1e6:
         raise CliError(f"--start {args.start:g}: allowed [0, 1e6] s")
     if not 0.01 <= args.rate <= 1000.0:
         raise CliError(f"--rate {args.rate:g}: allowed [0.01, 1000]")
+    if not 0.0 <= wait <= 3600.0:
+        raise CliError(f"--wait {wait:g}: allowed [0, 3600] s")
     try:
         found, scan = load_messages(bag, args.topics, args.start)
     except PlayError as err:
@@ -310,7 +320,9 @@ def run_play(args: argparse.Namespace) -> int:
             raise CliError(str(err)) from None
         span = (found[-1].log_time_ns - found[0].log_time_ns) * 1e-9
         print(f"playing {bag}: {len(found)} messages, {span:.2f} s recorded, rate {args.rate:g}", flush=True)
-        player.wait_for_subscribers(stop)
+        unmatched = player.wait_for_subscribers(stop, wait)
+        if unmatched:
+            print(f"no subscriber matched within {wait:g} s on {', '.join(unmatched)}: playing anyway", flush=True)
         began, loops, sent = time.monotonic(), 0, 0
         while not stop.is_set():
             sent += player.play_once(stop)
