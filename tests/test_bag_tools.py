@@ -188,13 +188,24 @@ def test_replay_of_a_recording_damaged_where_its_extension_ended_says_so(recordi
     import json
     import shutil
 
-    bag, _ = recording
+    from mcap.reader import make_reader
+
+    bag, report = recording
     copy = tmp_path / "damaged"
     shutil.copytree(bag, copy)
     file = next(copy.glob("*.mcap"))
+    with file.open("rb") as handle:
+        chunks = make_reader(handle).get_summary().chunk_indexes
+    first_lock_ns = min(e.lock_time.sec * 1_000_000_000 + e.lock_time.nanosec for e in report.events)
+    first_lock_ns -= 1_000_000_000  # log times follow the monitor's /clock, which may trail the states a little
     data = bytearray(file.read_bytes())
-    start, end = int(len(data) * 0.3), int(len(data) * 0.95)
-    data[start:end] = os.urandom(end - start)  # the locks and the report are in there
+    damaged = 0
+    for chunk in chunks:  # every chunk from the one holding the first lock on: the locks and the report
+        if chunk.message_end_time >= first_lock_ns:
+            start, end = chunk.chunk_start_offset + 64, chunk.chunk_start_offset + chunk.chunk_length
+            data[start:end] = os.urandom(end - start)  # its compressed records, past the chunk's own header
+            damaged += 1
+    assert damaged and len(chunks) > damaged  # the release and the fall before the first lock stay readable
     file.write_bytes(bytes(data))
     result = freefall("replay", str(copy), "--json")
     assert result.returncode == 1, result.stderr  # a verdict that failed, not an error
