@@ -145,19 +145,16 @@ def refuse_unknown_overrides(node: Node) -> None:
         raise StartupError("parameter " + "; ".join(unknown_parameter(node, name) for name in unknown))
 
 
-def listener_matched(node: Node, publisher: Publisher, listener: str) -> bool:
-    """Whether node ``listener`` of ``node``'s namespace subscribes to ``publisher``'s topic and every subscriber
-    discovered on it is matched to the publisher: a message published before that is lost to the unmatched
-    (reliable, volatile readers get only what was published after they matched)."""
+def subscribers_matched(node: Node, publisher: Publisher, listener: str | None = None) -> bool:
+    """Whether ``publisher``'s topic has a subscriber (node ``listener`` of ``node``'s namespace among them, when
+    given) and every subscriber discovered on it is matched to the publisher: a message published before that
+    is lost to the unmatched (reliable, volatile readers get only what was published after they matched; one
+    matched reader says nothing of another)."""
     infos = node.get_subscriptions_info_by_topic(publisher.topic_name)
-    present = any(i.node_name == listener and i.node_namespace == node.get_namespace() for i in infos)
-    return present and publisher.get_subscription_count() >= len(infos)
-
-
-def subscribers_matched(node: Node, publisher: Publisher) -> bool:
-    """Whether ``publisher``'s topic has a subscriber and every subscriber discovered on it is matched to the
-    publisher (one matched reader says nothing of another still being matched)."""
-    infos = node.get_subscriptions_info_by_topic(publisher.topic_name)
+    if listener is not None and not any(
+        i.node_name == listener and i.node_namespace == node.get_namespace() for i in infos
+    ):
+        return False
     return bool(infos) and publisher.get_subscription_count() >= len(infos)
 
 

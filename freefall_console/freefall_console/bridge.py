@@ -21,7 +21,7 @@ from freefall_common import names
 from freefall_common.faults import BY_CODE, FAULTS, FaultError, validate_fault
 from freefall_common.flight import BY_NAME, FIELD_NAMES, FLIGHT_FIELDS, FlightCondition, FlightConditionError
 from freefall_common.gears import GEAR_IDS, GEARS, Phase
-from freefall_common.ros import LATCHED, LATCHED_STATE, listener_matched
+from freefall_common.ros import LATCHED, LATCHED_STATE, subscribers_matched
 from freefall_interfaces.msg import (
     ExtensionReport,
     FaultCommand,
@@ -119,7 +119,7 @@ class ConsoleBridge(Node):
 
     def sim_listens(self, topic: str) -> bool:
         """Whether this namespace's freefall_sim can receive a command on ``topic`` (one sent before is lost)."""
-        return listener_matched(self, self._command_publishers[topic], names.SIM_NODE)
+        return subscribers_matched(self, self._command_publishers[topic], names.SIM_NODE)
 
     def snapshot(self) -> dict[str, Any]:
         """The rig now, as plain data (SI units)."""

@@ -28,7 +28,7 @@ DEFAULT_DEPTH = 100  # keep-last depth of the player's publishers (a slow subscr
 CLOCK_PERIOD = 0.01  # s of recorded time between /clock messages with --clock
 DISCOVERY_WAIT = 5.0  # s of wall time at most, by default, for subscribers to match before the first message
 DRAIN_WAIT = 0.5  # s after the last message before the publishers go (late or slow subscribers get it)
-DISCOVERY_GRACE = 0.25  # s more once every publisher has a subscriber (the others on its topic may be a moment later)
+DISCOVERY_GRACE = 0.25  # s more once every publisher is matched (a subscriber not yet discovered may be a moment later)
 
 
 class PlayError(ValueError):

@@ -238,10 +238,10 @@ class RigClient:
     def _send(self, publisher: object, msg: object) -> None:
         """Publish once the ``listener`` (the sim) can receive it (at most COMMAND_MATCH_TIMEOUT s of waiting: a
         test may well command a rig whose sim is down)."""
-        from freefall_common.ros import listener_matched
+        from freefall_common.ros import subscribers_matched
 
         deadline = time.monotonic() + COMMAND_MATCH_TIMEOUT
-        while not listener_matched(self.node, publisher, self.listener) and time.monotonic() < deadline:
+        while not subscribers_matched(self.node, publisher, self.listener) and time.monotonic() < deadline:
             time.sleep(0.01)
         publisher.publish(msg)
 

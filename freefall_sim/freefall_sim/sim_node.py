@@ -51,10 +51,10 @@ from freefall_common.ros import (
     declare_flag,
     declare_number,
     declare_text,
-    listener_matched,
     number_problem,
     refuse_unknown_overrides,
     run_node,
+    subscribers_matched,
     time_msg,
     unknown_parameter,
 )
@@ -97,8 +97,6 @@ FAST_MODE_WAIT = 1e-3  # s of wall time between looks at the monitor's progress
 HEARTBEAT_PERIOD = 0.1  # s of wall time
 MARKER_PERIOD_NS = round(1e9 / MARKER_RATE)  # ns of the rig's clock between gear markers
 REAL_TIME_FACTOR = ("real_time_factor", 1.0, 0.01, 100.0, "1")  # name, default, range, unit (changes at run time)
-# The tick topics a recording monitor must have subscribed before fast mode's first tick (wait_for_monitor).
-TICK_TOPICS = (names.RIG_STATE, names.JOINT_STATES, names.CLOCK)
 
 
 class SimNode(Node):
@@ -461,7 +459,7 @@ class SimNode(Node):
     def _monitor_subscribed(self) -> bool:
         """Whether freefall_monitor (in this namespace) subscribes to every tick topic, and is matched."""
         publishers = (self._state_pub, self._joint_pub, self._clock_pub)
-        return all(p is not None and listener_matched(self, p, names.MONITOR_NODE) for p in publishers)
+        return all(p is not None and subscribers_matched(self, p, names.MONITOR_NODE) for p in publishers)
 
     def _tick(self, publish: bool = True) -> None:
         began = time.perf_counter()

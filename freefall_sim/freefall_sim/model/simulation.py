@@ -57,7 +57,8 @@ if TYPE_CHECKING:
     from scipy.integrate import OdeSolver
 
 Interpolant = Callable[[float], np.ndarray]  # a solver step's dense output: t (s) -> state
-SCIPY_METHODS = ("scipy-Radau", "BDF", "LSODA", "RK45")  # scipy.integrate's, imported only when asked for
+# method -> its scipy.integrate class, imported only when one is asked for (scipy.integrate costs ~0.3 s)
+SCIPY_METHODS = {"scipy-Radau": "Radau", "BDF": "BDF", "LSODA": "LSODA", "RK45": "RK45"}
 METHODS = ("Radau", *SCIPY_METHODS)  # "Radau": the compiled Radau IIA
 LOCK_TIME_TOLERANCE = 1e-12  # s, of a down-lock's instant located inside a step
 DEFAULT_RTOL = 1e-3
@@ -335,8 +336,7 @@ class Simulation:
                 return grouped_jacobian(t, y, constants, COLUMN_GROUPS, JACOBIAN_PATTERN, TYPICAL_MAGNITUDES)
 
             options["jac"] = jac
-        solver = {"scipy-Radau": "Radau"}.get(self.method, self.method)
-        return getattr(scipy.integrate, solver)(fun, self._tau, self.y, np.inf, **options)
+        return getattr(scipy.integrate, SCIPY_METHODS[self.method])(fun, self._tau, self.y, np.inf, **options)
 
     def _step(self, tau_end: float) -> None:
         """Step towards ``tau_end``: the compiled Radau steps until a step ends there or reaches a down-lock
