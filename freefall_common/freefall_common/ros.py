@@ -19,6 +19,7 @@ from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.publisher import Publisher
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
+from rclpy.subscription import Subscription
 
 from freefall_common.stamps import split
 
@@ -156,6 +157,20 @@ def subscribers_matched(node: Node, publisher: Publisher, listener: str | None =
     ):
         return False
     return bool(infos) and publisher.get_subscription_count() >= len(infos)
+
+
+def take_waiting(subscription: Subscription, limit: int) -> list[tuple[object, dict[str, int]]]:
+    """Up to ``limit`` messages waiting on ``subscription``, oldest first, each with its message info (a dict
+    with ``source_timestamp`` and ``received_timestamp``, ns): what the executor would hand its callback one
+    wake-up at a time, taken in one go."""
+    taken: list[tuple[object, dict[str, int]]] = []
+    with subscription.handle:
+        while len(taken) < limit:
+            message = subscription.handle.take_message(subscription.msg_type, subscription.raw)
+            if message is None:
+                break
+            taken.append(message)
+    return taken
 
 
 def run_node(make_node: Callable[[], Node], label: str, args: list[str] | None = None) -> int:

@@ -24,6 +24,7 @@ if TYPE_CHECKING:
 DEFAULT_TIMEOUT = 30.0  # s of wall time
 COMMAND_MATCH_TIMEOUT = 10.0  # s of wall time a command waits for the sim to be matched to its publisher
 SPIN_PERIOD = 0.1  # s: how soon the spinning thread sees close()
+STATES_PER_WAKE_UP = 100  # taken at most in one go, so that the other topics get their turn
 
 
 def stamp_seconds(stamp: Stamp) -> float:
@@ -43,7 +44,7 @@ class RigClient:
         from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
         from rosgraph_msgs.msg import Clock
 
-        from freefall_common.ros import LATCHED
+        from freefall_common.ros import LATCHED, take_waiting
         from freefall_interfaces.msg import (
             ExtensionReport,
             FaultCommand,
@@ -75,7 +76,16 @@ class RigClient:
         self._flight = node.create_publisher(FlightCondition, names.CMD_FLIGHT_CONDITION, 10)
         self._fault = node.create_publisher(FaultCommand, names.CMD_FAULT, 10)
         depth = 10_000  # keep everything a fast-mode run sends while the test thread looks elsewhere
-        node.create_subscription(RigState, names.RIG_STATE, self._on_state, depth)
+
+        def on_state(msg: object) -> None:
+            # the states waiting behind this one come in the same wake-up (a fast sim sends 1000s a second)
+            states = [msg] + [state for state, _ in take_waiting(self._states, STATES_PER_WAKE_UP)]
+            arrived = time.monotonic()
+            with self._lock:
+                self.states.extend(states)
+                self.state_arrivals.extend([arrived] * len(states))
+
+        self._states = node.create_subscription(RigState, names.RIG_STATE, on_state, depth)
         node.create_subscription(DiagnosticArray, names.DIAGNOSTICS, self._keep(self.diagnostics), depth)
         kept = QoSProfile(
             depth=depth, reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.TRANSIENT_LOCAL
@@ -107,11 +117,6 @@ class RigClient:
         """``(time.monotonic(), sim time)`` of the newest /clock received (None in realtime mode: no /clock)."""
         with self._lock:
             return self.clock_samples[-1] if self.clock_samples else None
-
-    def _on_state(self, msg: object) -> None:
-        with self._lock:
-            self.states.append(msg)
-            self.state_arrivals.append(time.monotonic())
 
     def _spin(self) -> None:
         # The spinning thread stops itself: an executor shut down from another thread mid-callback raises
