@@ -35,6 +35,9 @@ from freefall_monitor.bag import (
 )
 
 CHUNK_SIZE = 1 << 20  # bytes: a chunk closes at this size, or at the flush interval, whichever comes first
+# A file's size is looked at every this many messages (each look is a system call): a size split comes at most
+# that many messages late.
+SIZE_CHECK_EVERY = 64
 
 
 class RecorderError(ValueError):
@@ -148,7 +151,9 @@ class BagRecorder:
             return False
         if log_time_ns - self.files[-1].start_ns >= self.split_duration_ns:
             return True
-        return isinstance(self._open, _McapFile) and self._open.size() >= self.split_size
+        if not isinstance(self._open, _McapFile) or self.files[-1].count % SIZE_CHECK_EVERY:
+            return False
+        return self._open.size() >= self.split_size
 
     def _open_file(self) -> None:
         name = f"{self.path.name}_{len(self.files)}{EXTENSIONS[self.storage]}"
