@@ -63,8 +63,11 @@ def test_a_fast_mode_recording_is_one_bag_in_sim_time_from_the_first_tick(rig_fa
     rig.wait_report()
     bag = rig.bag
     rig.stop()
-    states = [msg for _, _, msg in read_messages(bag, {names.RIG_STATE})]
+    logged = [(log_ns, msg) for _, log_ns, msg in read_messages(bag, {names.RIG_STATE})]
+    states = [msg for _, msg in logged]
     assert stamp_seconds(states[0].header.stamp) == pytest.approx(TICK, abs=1e-9)  # the sim waited for the monitor
+    # each state logged at its own tick's sim time, however far the monitor trailed the sim
+    assert max(abs(log_ns * 1e-9 - stamp_seconds(msg.header.stamp)) for log_ns, msg in logged) < 1e-6
     simulated = stamp_seconds(states[-1].header.stamp)
     info = yaml.safe_load((bag / "metadata.yaml").read_text())["rosbag2_bagfile_information"]
     assert info["duration"]["nanoseconds"] * 1e-9 == pytest.approx(simulated, abs=TICK)  # log times are sim time

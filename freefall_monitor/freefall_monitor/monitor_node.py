@@ -8,6 +8,7 @@ callback and in the same order as they are written, so a replay of the bag sees 
 
 from __future__ import annotations
 
+import threading
 import time
 from collections.abc import Callable
 from datetime import UTC, datetime
@@ -45,6 +46,7 @@ from freefall_common.ros import (
     run_node,
     time_msg,
 )
+from freefall_common.stamps import nanoseconds
 from freefall_interfaces.msg import (
     ExtensionReport,
     FaultCommand,
@@ -58,6 +60,7 @@ from freefall_interfaces.msg import (
 from freefall_interfaces.srv import Record
 from freefall_monitor.bag import qos_profile
 from freefall_monitor.checks import LIMITS_STATUS, GearVerdict, Report, limits_status_values
+from freefall_monitor.intake import Intake
 from freefall_monitor.monitor import Monitor, Watchdog
 from freefall_monitor.recorder import BagRecorder, RecorderError
 
@@ -80,7 +83,6 @@ OWN_TOPICS = frozenset({names.LOCK_EVENTS, names.REPORT, names.INDICATION})  # o
 INDICATION_PERIOD = 0.1  # s (10 Hz), plus at every change
 CLOCK_JUMP = 1_000_000_000  # ns: the ROS clock going back by more than this is a restarted sim's time
 INFINITE_NS = 9_223_372_036_854_775_807  # rmw's infinite duration
-MessageInfo = dict[str, int]  # what rclpy hands a two-argument subscription callback (source_timestamp, ...)
 WATCHDOG_PERIOD = 0.1  # s
 # Reader history per topic: a fast-mode sim outruns this Python node in bursts (and the machine may be busy);
 # a deep history absorbs them, so that every tick reaches the checks and the bag (a test counts them).
@@ -158,28 +160,44 @@ class MonitorNode(Node):
         self.recorder: BagRecorder | None = None
         self._resolved = {topic: self.resolve_topic_name(topic) for topic in RECORDED_TOPICS}
         self._last_ts = 0  # ns, the last log time given
+        # the sim's time as the states handled tell it (ns): other topics' readers may run ahead or behind
+        self._state_time_ns: int | None = None
         self._clock_offset = 0  # ns added to the ROS clock after it jumped back
         self.watchdog = Watchdog(self.stale_timeout)
         self._stale: str | None = None  # why the sim's data is stale (GEAR DATA STALE shown), None while fresh
         self._indication: tuple[list[Light], list[str]] | None = None
+        self._unmatched_before: set[str] = set()  # recorded topics with an unmatched publisher at the last look
         self._events_pub = self.create_publisher(LockEvent, names.LOCK_EVENTS, 10)
         self._report_pub = self.create_publisher(ExtensionReport, names.REPORT, LATCHED)
         self._indication_pub = self.create_publisher(GearIndication, names.INDICATION, LATCHED_STATE)
         self._diag_pub = self.create_publisher(DiagnosticArray, names.DIAGNOSTICS, 10)
-        for topic, msg_class in RECORDED_TOPICS.items():
-            if topic not in OWN_TOPICS:  # what this node publishes is recorded as it publishes it
-                self.create_subscription(msg_class, topic, self._recorder_callback(topic), SUBSCRIPTION_DEPTH, raw=True)
+        # the intake's thread and the executor's (timers, the record service) take turns under this lock
+        self._lock = threading.RLock()
+        # what this node publishes is recorded as it publishes it
+        taken = [(topic, msg_class) for topic, msg_class in RECORDED_TOPICS.items() if topic not in OWN_TOPICS]
+        self._intake = Intake(self, taken, SUBSCRIPTION_DEPTH, self._on_message, self._lock)
         self.create_service(Record, names.RECORD, self._on_record)
         # Timers on the wall clock: under sim time a ROS-clock timer would race in fast mode and stop in lockstep.
         wall = RosClock(clock_type=ClockType.STEADY_TIME)
-        self.create_timer(INDICATION_PERIOD, self._publish_indication, clock=wall)
-        self.create_timer(WATCHDOG_PERIOD, self._check_liveness, clock=wall)
-        self.create_timer(1.0, self._publish_diagnostics, clock=wall)
+        self.create_timer(INDICATION_PERIOD, self._under_lock(self._publish_indication), clock=wall)
+        self.create_timer(WATCHDOG_PERIOD, self._under_lock(self._check_liveness), clock=wall)
+        self.create_timer(1.0, self._under_lock(self._publish_diagnostics), clock=wall)
         if record_at_start:
             try:
                 self.start_recording(None)
             except (OSError, RecorderError) as err:
                 raise StartupError(f"parameter bag_dir = {str(self.bag_dir)!r}: cannot record there ({err})") from None
+        self._intake.start()
+
+    def _under_lock(self, callback: Callable[[], None]) -> Callable[[], None]:
+        """``callback`` run by the executor: in turn with the intake, whose failure it raises in this thread."""
+
+        def locked() -> None:
+            self._intake.check()
+            with self._lock:
+                callback()
+
+        return locked
 
     # ----- parameters -----------------------------------------------------------------------------
     def _declare_limits(self) -> dict[str, GearLimits]:
@@ -223,6 +241,10 @@ class MonitorNode(Node):
         return recorder.path
 
     def _on_record(self, request: Record.Request, response: Record.Response) -> Record.Response:
+        with self._lock:
+            return self._record_request(request, response)
+
+    def _record_request(self, request: Record.Request, response: Record.Response) -> Record.Response:
         try:
             if request.start:
                 path = self.start_recording(Path(request.path).expanduser() if request.path else None)
@@ -241,10 +263,14 @@ class MonitorNode(Node):
         return [qos_of(info.qos_profile) for info in self.get_publishers_info_by_topic(self.resolve_topic_name(topic))]
 
     def _log_time(self) -> int:
-        """Log time of the next message (ns): the ROS clock (sim time in fast and lockstep modes), strictly
-        increasing; when the clock goes back (a restarted sim's time starts again at 0) the recording goes on
-        from where it was, keeping the new messages' spacing."""
-        now = self.get_clock().now().nanoseconds + self._clock_offset
+        """Log time of the next message (ns): the ROS clock, except under sim time (fast and lockstep modes) once
+        a state has come: the newest state's stamp, so that each state is logged at its own tick however far
+        this node trails the sim (its ``/clock`` reader runs ahead of the state reader). Strictly increasing;
+        when the clock goes back (a restarted sim's time starts again at 0) the recording goes on from where it
+        was, keeping the new messages' spacing."""
+        clock = self.get_clock()
+        sim_time = self._state_time_ns if clock.ros_time_is_active else None
+        now = (clock.now().nanoseconds if sim_time is None else sim_time) + self._clock_offset
         if now <= self._last_ts:
             if now < self._last_ts - CLOCK_JUMP:
                 self._clock_offset += self._last_ts - now  # the clock jumped back
@@ -268,21 +294,22 @@ class MonitorNode(Node):
         log_time = self._log_time()
         recorder.write(resolved, log_time, data, publish_time_ns or log_time)
 
-    def _recorder_callback(self, topic: str) -> Callable[[bytes, MessageInfo], None]:
-        def callback(data: bytes, info: MessageInfo) -> None:
-            if topic == names.DIAGNOSTICS and b"freefall_monitor" in data:  # our own, recorded as published
-                array = deserialize_message(data, DiagnosticArray)
-                if any(status.hardware_id == names.MONITOR_NODE for status in array.status):
-                    return
-            self._record(topic, data, info["source_timestamp"])
-            if topic == names.RIG_STATE:
-                self._on_state(deserialize_message(data, RigState))
-            elif topic == names.CMD_RELEASE:
-                self._on_release(deserialize_message(data, ReleaseCommand))
-            elif topic == names.HEARTBEAT:
-                self._on_heartbeat(deserialize_message(data, SimHeartbeat))
-
-        return callback
+    def _on_message(self, topic: str, data: bytes, sent_ns: int) -> None:
+        """Record one message of a recorded topic and hand what the checks read to the monitor."""
+        if topic == names.DIAGNOSTICS and b"freefall_monitor" in data:  # our own, recorded as published
+            array = deserialize_message(data, DiagnosticArray)
+            if any(status.hardware_id == names.MONITOR_NODE for status in array.status):
+                return
+        state = deserialize_message(data, RigState) if topic == names.RIG_STATE else None
+        if state is not None:
+            self._state_time_ns = nanoseconds(state.header.stamp)
+        self._record(topic, data, sent_ns)
+        if state is not None:
+            self._on_state(state)
+        elif topic == names.CMD_RELEASE:
+            self._on_release(deserialize_message(data, ReleaseCommand))
+        elif topic == names.HEARTBEAT:
+            self._on_heartbeat(deserialize_message(data, SimHeartbeat))
 
     # ----- checks ---------------------------------------------------------------------------------
     def _on_release(self, msg: ReleaseCommand) -> None:
@@ -350,11 +377,16 @@ class MonitorNode(Node):
             watchdog = DiagnosticStatus(level=DiagnosticStatus.OK, message="freefall_sim alive")
         watchdog.name, watchdog.hardware_id = f"{names.MONITOR_NODE}: watchdog", names.MONITOR_NODE
         recorder = self.recorder
+        # a publisher discovered and still not matched at the previous look: its QoS is incompatible
+        unmatched = self._intake.unmatched()
+        lost = [f"{t} from {d - m} of {d} publishers" for t, (d, m) in unmatched.items() if t in self._unmatched_before]
+        self._unmatched_before = set(unmatched)
         recording = DiagnosticStatus(
-            level=DiagnosticStatus.OK,
+            level=DiagnosticStatus.WARN if lost else DiagnosticStatus.OK,
             name=f"{names.MONITOR_NODE}: recording",
             hardware_id=names.MONITOR_NODE,
-            message=f"recording to {recorder.path}" if recorder else "not recording",
+            message=(f"recording to {recorder.path}" if recorder else "not recording")
+            + (f"; not receiving (incompatible QoS) {', '.join(lost)}" if lost else ""),
             values=[KeyValue(key=t, value=str(n)) for t, n in (recorder.counts.items() if recorder else [])],
         )
         limits = DiagnosticStatus(
@@ -369,7 +401,8 @@ class MonitorNode(Node):
         self._publish(self._diag_pub, names.DIAGNOSTICS, array)
 
     def destroy_node(self) -> None:
-        """Close the bag (quietly: at shutdown the log's publisher may be gone), then the node."""
+        """Stop the intake, close the bag (quietly: at shutdown the log's publisher may be gone), then the node."""
+        self._intake.stop()
         recorder, self.recorder = self.recorder, None
         if recorder is not None:
             recorder.close()

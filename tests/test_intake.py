@@ -1,0 +1,100 @@
+"""The monitor's intake: every message of its topics, in the order sent across topics, off the executor."""
+
+from __future__ import annotations
+
+import threading
+import time
+from collections.abc import Callable, Iterator
+
+import pytest
+import rclpy
+from rclpy.duration import Duration
+from rclpy.node import Node
+from rclpy.qos import QoSProfile, ReliabilityPolicy
+from rclpy.serialization import deserialize_message
+from std_msgs.msg import String
+
+from freefall_monitor.intake import TAKE_LIMIT, Intake
+from freefall_rig.launching import lease_domain
+
+TOPICS = [("intake_a", String), ("intake_b", String)]
+
+
+@pytest.fixture
+def nodes() -> Iterator[tuple[Node, Node]]:
+    """A listener node and a talker node, each in a context of its own on a leased domain."""
+    with lease_domain() as lease:
+        contexts, made = [], []
+        for name in ("listener", "talker"):
+            context = rclpy.Context()
+            rclpy.init(context=context, domain_id=lease.domain_id, signal_handler_options=rclpy.SignalHandlerOptions.NO)
+            contexts.append(context)
+            made.append(rclpy.create_node(name, context=context))
+        yield made[0], made[1]
+        for node, context in zip(made, contexts):
+            node.destroy_node()
+            context.try_shutdown()
+
+
+def wait_until(done: Callable[[], bool], what: str, timeout: float = 10.0) -> None:
+    deadline = time.monotonic() + timeout
+    while not done():
+        assert time.monotonic() < deadline, f"no {what} within {timeout} s"
+        time.sleep(0.01)
+
+
+def test_messages_waiting_on_several_topics_are_handed_over_in_the_order_they_were_sent(nodes):
+    listener, talker = nodes
+    received: list[tuple[str, str]] = []
+    intake = Intake(
+        listener,
+        TOPICS,
+        1000,
+        lambda topic, data, _: received.append((topic, deserialize_message(data, String).data)),
+        threading.RLock(),
+    )
+    publishers = {topic: talker.create_publisher(String, topic, 1000) for topic, _ in TOPICS}
+    wait_until(lambda: all(p.get_subscription_count() for p in publishers.values()), "match")
+    # sent before the intake runs, so that one wake-up finds them all waiting: a, b, b, a, b, a, ...
+    sent = [(TOPICS[(k * k) % 3 % 2][0], str(k)) for k in range(2 * TAKE_LIMIT // 3)]
+    for topic, text in sent:
+        publishers[topic].publish(String(data=text))
+    for publisher in publishers.values():  # in the listener's readers (reliable: acknowledged)
+        assert publisher.wait_for_all_acked(Duration(seconds=10))
+    intake.start()
+    try:
+        wait_until(lambda: len(received) >= len(sent), "messages")
+    finally:
+        intake.stop()
+    assert received == sent
+
+
+def test_a_publisher_with_incompatible_qos_is_named_and_a_compatible_one_is_not(nodes):
+    listener, talker = nodes
+    intake = Intake(listener, TOPICS, 10, lambda *_: None, threading.RLock())
+    best_effort = QoSProfile(depth=10, reliability=ReliabilityPolicy.BEST_EFFORT)  # the intake asks for reliable
+    talker.create_publisher(String, "intake_a", best_effort)
+    good = talker.create_publisher(String, "intake_b", 10)
+    wait_until(lambda: good.get_subscription_count() and intake.unmatched(), "discovery")
+    assert intake.unmatched() == {"/intake_a": (1, 0)}
+
+
+def test_a_failure_in_the_handler_is_raised_in_the_nodes_thread(nodes):
+    listener, talker = nodes
+
+    def handle(topic: str, data: bytes, sent_ns: int) -> None:
+        raise ValueError(f"cannot handle {topic}")
+
+    intake = Intake(listener, TOPICS, 10, handle, threading.RLock())
+    publisher = talker.create_publisher(String, "intake_a", 10)
+    wait_until(lambda: publisher.get_subscription_count(), "match")
+    intake.start()
+    try:
+        intake.check()  # nothing has failed yet
+        publisher.publish(String(data="x"))
+        wait_until(lambda: intake.failure is not None, "failure")
+        with pytest.raises(RuntimeError, match="intake") as raised:
+            intake.check()
+        assert isinstance(raised.value.__cause__, ValueError)
+    finally:
+        intake.stop()
