@@ -70,7 +70,9 @@ class RigClient:
         self.context = rclpy.Context()
         rclpy.init(context=self.context, domain_id=domain_id, signal_handler_options=rclpy.SignalHandlerOptions.NO)
         self.listener = listener  # the node that takes the commands (freefall_sim, or a stand-in)
-        self.node = rclpy.create_node(name, namespace=namespace, context=self.context)
+        # no parameter services: nothing sets a client's parameters, and each service is one more entity that
+        # rclpy's executor waits on at every wake-up (one a tick for /clock)
+        self.node = rclpy.create_node(name, namespace=namespace, context=self.context, start_parameter_services=False)
         node = self.node
         self._release = node.create_publisher(ReleaseCommand, names.CMD_RELEASE, 10)
         self._flight = node.create_publisher(FlightCondition, names.CMD_FLIGHT_CONDITION, 10)
