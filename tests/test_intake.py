@@ -98,3 +98,36 @@ def test_a_failure_in_the_handler_is_raised_in_the_nodes_thread(nodes):
         assert isinstance(raised.value.__cause__, ValueError)
     finally:
         intake.stop()
+
+
+def test_the_monitor_names_a_recorded_topic_whose_publisher_it_cannot_match(in_process, ros_domain):
+    from diagnostic_msgs.msg import DiagnosticStatus
+    from rclpy.parameter import Parameter
+
+    from freefall_common import names
+    from freefall_interfaces.msg import ReleaseCommand
+    from freefall_monitor.monitor_node import MonitorNode
+    from freefall_rig.client import RigClient
+
+    in_process(lambda context: MonitorNode(context=context, parameter_overrides=[Parameter("record", value=False)]))
+    context = rclpy.Context()
+    rclpy.init(context=context, domain_id=ros_domain, signal_handler_options=rclpy.SignalHandlerOptions.NO)
+    talker = rclpy.create_node("best_effort_talker", context=context)
+    talker.create_publisher(
+        ReleaseCommand, names.CMD_RELEASE, QoSProfile(depth=10, reliability=ReliabilityPolicy.BEST_EFFORT)
+    )
+    client = RigClient(ros_domain, listener=names.MONITOR_NODE)
+
+    def recording_statuses() -> list:
+        return [s for d in client.diagnostics for s in d.status if s.name == f"{names.MONITOR_NODE}: recording"]
+
+    try:
+        wait_until(lambda: any(s.level == DiagnosticStatus.WARN for s in recording_statuses()), "warning", 20.0)
+        warned = next(s for s in recording_statuses() if s.level == DiagnosticStatus.WARN)
+        assert (
+            "incompatible QoS" in warned.message and "/freefall/cmd/release from 1 of 2" in warned.message
+        )  # the client's own is matched
+    finally:
+        client.close()
+        talker.destroy_node()
+        context.try_shutdown()

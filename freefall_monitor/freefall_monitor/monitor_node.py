@@ -1,9 +1,11 @@
 """``freefall_monitor``: judges each extension, shows the cockpit gear indication, records the bag.
 
 A thin adapter: the judgement is :class:`freefall_monitor.monitor.Monitor` (pure), the recording
-:mod:`freefall_monitor.recorder` (rosbags). Every recorded topic is subscribed raw (CDR bytes go into the bag
-without a decode); ``/freefall/state`` and the release commands are also decoded for the checks, in the same
-callback and in the same order as they are written, so a replay of the bag sees exactly what the node saw.
+:mod:`freefall_monitor.recorder` (rosbags). Every recorded topic is taken raw by the intake
+(:mod:`freefall_monitor.intake`, a thread of its own; CDR bytes go into the bag without a decode);
+``/freefall/state`` and the release commands are also decoded for the checks, in the same handler and in the
+same order as they are written, so a replay of the bag sees exactly what the node saw. The executor runs the
+timers and the record service; they and the intake take turns under one lock.
 """
 
 from __future__ import annotations
