@@ -197,7 +197,7 @@ def test_replay_of_a_recording_damaged_where_its_extension_ended_says_so(recordi
     with file.open("rb") as handle:
         chunks = make_reader(handle).get_summary().chunk_indexes
     first_lock_ns = min(e.lock_time.sec * 1_000_000_000 + e.lock_time.nanosec for e in report.events)
-    first_lock_ns -= 1_000_000_000  # log times follow the monitor's /clock, which may trail the states a little
+    first_lock_ns -= 1_000_000_000  # from a second before it: the chunk that holds the lock is damaged too
     data = bytearray(file.read_bytes())
     damaged = 0
     for chunk in chunks:  # every chunk from the one holding the first lock on: the locks and the report

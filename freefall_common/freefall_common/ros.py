@@ -159,6 +159,12 @@ def subscribers_matched(node: Node, publisher: Publisher, listener: str | None =
     return bool(infos) and publisher.get_subscription_count() >= len(infos)
 
 
+def publishers_matched(node: Node, subscription: Subscription) -> tuple[int, int]:
+    """The subscription's side of the same rule: (publishers ``node`` discovered on its topic, publishers matched
+    to it). Fewer matched than discovered, for longer than discovery takes, is an incompatible QoS."""
+    return len(node.get_publishers_info_by_topic(subscription.topic_name)), subscription.get_publisher_count()
+
+
 def take_waiting(subscription: Subscription, limit: int) -> list[tuple[object, dict[str, int]]]:
     """Up to ``limit`` messages waiting on ``subscription``, oldest first, each with its message info (a dict
     with ``source_timestamp`` and ``received_timestamp``, ns): what the executor would hand its callback one

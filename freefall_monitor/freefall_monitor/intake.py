@@ -24,7 +24,7 @@ from rclpy.impl.implementation_singleton import rclpy_implementation as _rclpy
 from rclpy.node import Node
 from rclpy.subscription import Subscription
 
-from freefall_common.ros import take_waiting
+from freefall_common.ros import publishers_matched, take_waiting
 
 # Per topic and wake-up, at most this many messages: the other topics get their turn while the node catches up.
 TAKE_LIMIT = 100
@@ -110,8 +110,7 @@ class Intake:
         """Topics with a publisher discovered but not matched: topic -> (publishers discovered, matched)."""
         found = {}
         for _, subscription in self._subscriptions:
-            discovered = len(self._node.get_publishers_info_by_topic(subscription.topic_name))
-            matched = subscription.get_publisher_count()
+            discovered, matched = publishers_matched(self._node, subscription)
             if matched < discovered:
                 found[subscription.topic_name] = (discovered, matched)
         return found
