@@ -89,19 +89,19 @@ def restriction_pressure_drop(flow: float, alpha: float, c: np.ndarray, o: int) 
     if c[o + _TOPOLOGY] == SERIES or flow == 0.0:
         return orifice_pressure_drop(flow, c, restrictor)
     # The restrictor's share q_r lies in [0, flow]; the mismatch q_r + q_parallel(drop(q_r)) - flow rises with
-    # q_r, from -flow at q_r = 0 to q_parallel(drop(flow)) at q_r = flow. Illinois regula falsi keeps the bracket.
-    a, b = (0.0, flow) if flow > 0.0 else (flow, 0.0)
-    fa = _parallel_flow(orifice_pressure_drop(a, c, restrictor), alpha, c, o) + a - flow
-    fb = _parallel_flow(orifice_pressure_drop(b, c, restrictor), alpha, c, o) + b - flow
-    if fa >= 0.0:
-        return orifice_pressure_drop(a, c, restrictor)
-    if fb <= 0.0:  # the parallel path is shut: the restrictor takes it all
-        return orifice_pressure_drop(b, c, restrictor)
+    # q_r, from -flow at q_r = 0 (no drop, no parallel flow) to q_parallel(drop(flow)) at q_r = flow. Illinois
+    # regula falsi keeps the bracket.
+    drop = orifice_pressure_drop(flow, c, restrictor)  # the restrictor takes it all
+    mismatch = _parallel_flow(drop, alpha, c, o) + flow - flow
+    if (mismatch <= 0.0) if flow > 0.0 else (mismatch >= 0.0):  # the parallel path is shut
+        return drop
+    a, fa, b, fb = (0.0, -flow, flow, mismatch) if flow > 0.0 else (flow, mismatch, 0.0, -flow)
     tolerance = _SPLIT_TOLERANCE * abs(flow)
-    share, side = a, 0
+    side = 0
     for _ in range(_SPLIT_ITERATIONS):
         share = (a * fb - b * fa) / (fb - fa)
-        mismatch = _parallel_flow(orifice_pressure_drop(share, c, restrictor), alpha, c, o) + share - flow
+        drop = orifice_pressure_drop(share, c, restrictor)
+        mismatch = _parallel_flow(drop, alpha, c, o) + share - flow
         if abs(mismatch) <= tolerance or b - a <= tolerance:
             break
         if mismatch > 0.0:
@@ -114,7 +114,7 @@ def restriction_pressure_drop(flow: float, alpha: float, c: np.ndarray, o: int) 
             if side == 1:
                 fb *= 0.5
             side = 1
-    return orifice_pressure_drop(share, c, restrictor)
+    return drop
 
 
 @kernel
