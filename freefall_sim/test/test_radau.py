@@ -50,10 +50,31 @@ def test_lu_solves_like_numpy_including_pivoting(dtype):
             a += 1j * rng.normal(size=(n, n))
         a[0, 0] = 0.0  # needs a row swap
         b = rng.normal(size=n).astype(dtype)
-        lu, pivots, x = a.copy(), np.zeros(n, dtype=np.int64), b.copy()
-        lu_factor(lu, pivots)
-        lu_solve(lu, pivots, x)
-        np.testing.assert_allclose(x, np.linalg.solve(a, b), rtol=1e-9, atol=1e-12)
+        np.testing.assert_allclose(_solved(a, b), np.linalg.solve(a, b), rtol=1e-9, atol=1e-12)
+
+
+def _solved(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """x with a x = b by the compiled LU."""
+    n = a.shape[0]
+    lu, pivots, nonzeros, x = a.copy(), np.zeros(n, dtype=np.int64), np.zeros((2, n, n + 1), dtype=np.int64), b.copy()
+    lu_factor(lu, pivots, nonzeros)
+    lu_solve(lu, pivots, nonzeros, x)
+    return x
+
+
+@pytest.mark.parametrize("dtype", [np.float64, np.complex128])
+def test_sparse_lu_keeps_the_fill_in_and_solves_like_numpy(dtype):
+    # Sparse as the rig's matrices, with zeros on the diagonal so that pivoting moves rows and the factors
+    # fill in where the matrix had zeros: every entry the elimination creates must be kept and used.
+    rng = np.random.default_rng(11)
+    for n in (3, 20, 35):
+        for _ in range(20):
+            a = np.where(rng.random((n, n)) < 0.15, rng.normal(size=(n, n)), 0.0).astype(dtype)
+            a[np.arange(n), rng.permutation(n)] += 1.0 + rng.random(n)  # nonsingular, pivots off the diagonal
+            if dtype is np.complex128:
+                a += 1j * np.where(a != 0, rng.normal(size=(n, n)), 0.0)
+            b = rng.normal(size=n).astype(dtype)
+            np.testing.assert_allclose(_solved(a, b), np.linalg.solve(a, b), rtol=1e-8, atol=1e-10)
 
 
 @pytest.mark.parametrize("overrides", [{}, {"fluid.temperature": -40.0}])

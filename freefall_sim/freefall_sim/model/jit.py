@@ -16,7 +16,7 @@ import hashlib
 import os
 from collections.abc import Callable
 from pathlib import Path
-from typing import TypeVar, cast
+from typing import Any, TypeVar, cast
 
 import numba
 
@@ -38,5 +38,22 @@ numba.config.CACHE_DIR = str(_cache_directory())  # type: ignore[attr-defined]  
 def kernel(function: F) -> F:
     """Compile ``function`` in nopython mode: IEEE arithmetic (no fastmath) as in plain Python, except that a
     division by zero gives inf or nan, as numpy's does, where Python raises (the integrator rejects a step whose
-    right-hand side is not finite)."""
-    return cast(F, numba.njit(cache=True, nogil=True, error_model="numpy")(function))
+    right-hand side is not finite).
+
+    A kernel creates no array (it reads and writes those it is given, views included) and is compiled without
+    numba's runtime: with it, every compiled function counts a reference on each array it receives, an atomic
+    increment and decrement per array and call, which took a sixth of a nominal extension's time. An array
+    created in a kernel fails to compile (no implementation of ``empty``...): use :func:`allocating_kernel`."""
+    return _compile(function, runtime=False)
+
+
+def allocating_kernel(function: F) -> F:
+    """:func:`kernel` for a function that creates arrays (numpy calls, copies, array arithmetic): compiled with
+    numba's runtime, which owns them and counts their references."""
+    return _compile(function, runtime=True)
+
+
+def _compile(function: F, runtime: bool) -> F:
+    # ``_nrt`` is numba's own switch for its runtime (a target option its typing stubs do not list).
+    options: dict[str, Any] = {"cache": True, "nogil": True, "error_model": "numpy", "_nrt": runtime}
+    return cast(F, numba.njit(**options)(function))

@@ -23,7 +23,7 @@ from collections.abc import Callable
 
 import numpy as np
 
-from freefall_sim.model.jit import kernel
+from freefall_sim.model.jit import allocating_kernel, kernel
 from freefall_sim.model.system import lock_reached, moving_gear_peaks, rig_rhs, rig_rhs_into
 
 
@@ -71,6 +71,9 @@ MIN_FACTOR, MAX_FACTOR = 0.2, 10.0
     S_NEWTON_TOLERANCE,
 ) = range(10)
 STATUS_OK, STATUS_STEP_TOO_SMALL = 0, 1
+# A factorization of one of the Newton matrices: (lu, pivots, nonzeros) as lu_factor fills them, and a vector of
+# the matrix's size and type that its solves work in (kernels create no arrays).
+Factorization = tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]
 
 
 @kernel
@@ -80,12 +83,18 @@ def _magnitude(x: complex) -> float:
 
 
 @kernel
-def lu_factor(a: np.ndarray, pivots: np.ndarray) -> None:
+def lu_factor(a: np.ndarray, pivots: np.ndarray, nonzeros: np.ndarray) -> None:
     """LU decomposition with partial pivoting of the square matrix ``a`` (real or complex), in place.
 
     The pivot is the entry largest in |re| + |im| (as LAPACK chooses complex pivots: no hypot per entry). The
     diagonal keeps the *reciprocals* of U's diagonal, so that a solve multiplies (complex divisions are slow);
-    a zero pivot leaves inf there, and a solve then gives a non-finite result (the step is rejected)."""
+    a zero pivot leaves inf there, and a solve then gives a non-finite result (the step is rejected).
+
+    The rig's matrices are sparse (a fifth of the entries of a 20 x 20 factor are nonzero): the elimination
+    visits only the pivot row's nonzero columns, and ``nonzeros`` (int, 2 x n x (n + 1)) receives where each
+    row's nonzero entries are, for :func:`lu_solve`: ``nonzeros[0, i]`` for L (left of the diagonal) and
+    ``nonzeros[1, i]`` for U (right of it), each a count followed by that many columns in increasing order.
+    Skipping only exact zeros, the arithmetic is that of the dense algorithm, term for term."""
     n = a.shape[0]
     for k in range(n):
         p, largest = k, _magnitude(a[k, k])
@@ -97,32 +106,49 @@ def lu_factor(a: np.ndarray, pivots: np.ndarray) -> None:
         if p != k:
             for j in range(n):
                 a[k, j], a[p, j] = a[p, j], a[k, j]
+        count = 0  # row k of U is final now: where it is nonzero is where the elimination below works
+        for j in range(k + 1, n):
+            if a[k, j] != 0:
+                count += 1
+                nonzeros[1, k, count] = j
+        nonzeros[1, k, 0] = count
         if a[k, k] == 0:
             a[k, k] = math.inf  # singular: a solve gives a non-finite result
             continue
         inverse = 1.0 / a[k, k]
         a[k, k] = inverse
         for i in range(k + 1, n):
-            if a[i, k] != 0:  # the rig's matrices are sparse: most rows have nothing to eliminate
+            if a[i, k] != 0:  # most rows have nothing to eliminate
                 factor = a[i, k] * inverse
                 a[i, k] = factor
-                for j in range(k + 1, n):
+                for e in range(1, count + 1):
+                    j = nonzeros[1, k, e]
                     a[i, j] -= factor * a[k, j]
+    for i in range(n):  # L is final only now: later pivoting swaps whole rows
+        count = 0
+        for j in range(i):
+            if a[i, j] != 0:
+                count += 1
+                nonzeros[0, i, count] = j
+        nonzeros[0, i, 0] = count
 
 
 @kernel
-def lu_solve(lu: np.ndarray, pivots: np.ndarray, b: np.ndarray) -> None:
-    """Solve ``lu x = b`` in place in ``b`` with the output of :func:`lu_factor` (reciprocal diagonal)."""
+def lu_solve(lu: np.ndarray, pivots: np.ndarray, nonzeros: np.ndarray, b: np.ndarray) -> None:
+    """Solve ``lu x = b`` in place in ``b`` with the output of :func:`lu_factor` (reciprocal diagonal), visiting
+    only the nonzero entries."""
     n = lu.shape[0]
     for k in range(n):
         p = pivots[k]
         if p != k:
             b[k], b[p] = b[p], b[k]
     for i in range(n):
-        for j in range(i):
+        for e in range(1, nonzeros[0, i, 0] + 1):
+            j = nonzeros[0, i, e]
             b[i] -= lu[i, j] * b[j]
     for i in range(n - 1, -1, -1):
-        for j in range(i + 1, n):
+        for e in range(1, nonzeros[1, i, 0] + 1):
+            j = nonzeros[1, i, e]
             b[i] -= lu[i, j] * b[j]
         b[i] *= lu[i, i]  # the reciprocal of U's diagonal entry
 
@@ -136,7 +162,7 @@ def _rms(values: np.ndarray, scale: np.ndarray) -> float:
     return math.sqrt(total / values.shape[0])
 
 
-@kernel
+@allocating_kernel
 def finite_difference_jacobian(
     t: float,
     y: np.ndarray,
@@ -178,12 +204,12 @@ def _decompose(
     h: float,
     jac: np.ndarray,
     read: np.ndarray,
-    lu_real: np.ndarray,
-    pivots_real: np.ndarray,
-    lu_complex: np.ndarray,
-    pivots_complex: np.ndarray,
+    real: Factorization,
+    complex_: Factorization,
 ) -> None:
-    """Factor gamma/h - J and mu/h - J on the ``read`` states only (see :func:`_solve`)."""
+    """Factor gamma/h - J into ``real`` and mu/h - J into ``complex_`` (each a :data:`Factorization`) on the
+    ``read`` states only (see :func:`_solve`)."""
+    lu_real, lu_complex = real[0], complex_[0]
     m = read.shape[0]
     for i in range(m):
         for j in range(m):
@@ -191,30 +217,29 @@ def _decompose(
             lu_complex[i, j] = -jac[read[i], read[j]]
         lu_real[i, i] += GAMMA / h
         lu_complex[i, i] += MU_COMPLEX / h
-    lu_factor(lu_real, pivots_real)
-    lu_factor(lu_complex, pivots_complex)
+    lu_factor(real[0], real[1], real[2])
+    lu_factor(complex_[0], complex_[1], complex_[2])
 
 
 @kernel
 def _solve(
-    lu: np.ndarray,
-    pivots: np.ndarray,
+    factors: Factorization,
     inverse_shift: complex,
     jac: np.ndarray,
     read: np.ndarray,
     unread: np.ndarray,
     b: np.ndarray,
 ) -> None:
-    """Solve (shift - J) x = b in place in ``b``, with ``lu`` the factors of its ``read`` rows and columns and
-    ``inverse_shift`` = 1 / shift.
+    """Solve (shift - J) x = b in place in ``b``, with ``factors`` the :data:`Factorization` of its ``read`` rows
+    and columns and ``inverse_shift`` = 1 / shift.
 
     No derivative reads an ``unread`` state (an energy quadrature): its column of J is zero, so the read states
     solve on their own and each unread one follows by substitution, shift x_q - J_qr x_r = b_q."""
     m = read.shape[0]
-    x = np.empty(m, dtype=b.dtype)
+    x = factors[3]
     for i in range(m):
         x[i] = b[read[i]]
-    lu_solve(lu, pivots, x)
+    lu_solve(factors[0], factors[1], factors[2], x)
     for i in range(m):
         b[read[i]] = x[i]
     for q in unread:
@@ -224,7 +249,7 @@ def _solve(
         b[q] = total * inverse_shift
 
 
-@kernel
+@allocating_kernel
 def _newton(
     t: float,
     y: np.ndarray,
@@ -235,10 +260,8 @@ def _newton(
     jac: np.ndarray,
     read: np.ndarray,
     unread: np.ndarray,
-    lu_real: np.ndarray,
-    pivots_real: np.ndarray,
-    lu_complex: np.ndarray,
-    pivots_complex: np.ndarray,
+    real: Factorization,
+    complex_: Factorization,
     tolerance: float,
 ) -> tuple[bool, int, float]:
     """Solve the collocation system for the stage increments ``z`` (3 x n, in place from its initial guess).
@@ -271,8 +294,8 @@ def _newton(
             g2 = TI[2, 0] * stage_f[0, i] + TI[2, 1] * stage_f[1, i] + TI[2, 2] * stage_f[2, i]
             real_rhs[i] = g0 - GAMMA / h * w[0, i]
             complex_rhs[i] = complex(g1, g2) - MU_COMPLEX / h * complex(w[1, i], w[2, i])
-        _solve(lu_real, pivots_real, h / GAMMA, jac, read, unread, real_rhs)
-        _solve(lu_complex, pivots_complex, h / MU_COMPLEX, jac, read, unread, complex_rhs)
+        _solve(real, h / GAMMA, jac, read, unread, real_rhs)
+        _solve(complex_, h / MU_COMPLEX, jac, read, unread, complex_rhs)
         for i in range(n):
             dw[0, i] = real_rhs[i]
             dw[1, i] = complex_rhs[i].real
@@ -299,7 +322,7 @@ def _newton(
     return False, NEWTON_MAXITER, rate
 
 
-@kernel
+@allocating_kernel
 def radau_step(
     work: np.ndarray,
     y: np.ndarray,
@@ -312,10 +335,8 @@ def radau_step(
     jac: np.ndarray,
     read: np.ndarray,
     unread: np.ndarray,
-    lu_real: np.ndarray,
-    pivots_real: np.ndarray,
-    lu_complex: np.ndarray,
-    pivots_complex: np.ndarray,
+    real: Factorization,
+    complex_: Factorization,
     group_of: np.ndarray,
     groups: int,
     pattern: np.ndarray,
@@ -336,7 +357,7 @@ def radau_step(
         for i in range(n):
             scale[i] = atol[i] + abs(y[i]) * rtol
         if work[S_H_LU] != h:
-            _decompose(h, jac, read, lu_real, pivots_real, lu_complex, pivots_complex)
+            _decompose(h, jac, read, real, complex_)
             work[S_H_LU] = h
         # Initial guess: the previous step's collocation polynomial extrapolated over the new step.
         if work[S_HAS_POLY] != 0.0:
@@ -357,10 +378,8 @@ def radau_step(
             jac,
             read,
             unread,
-            lu_real,
-            pivots_real,
-            lu_complex,
-            pivots_complex,
+            real,
+            complex_,
             work[S_NEWTON_TOLERANCE],
         )
         if not converged:
@@ -379,12 +398,12 @@ def radau_step(
         for i in range(n):
             error[i] = f[i] + (ERROR_WEIGHTS[0] * z[0, i] + ERROR_WEIGHTS[1] * z[1, i] + ERROR_WEIGHTS[2] * z[2, i]) / h
         correction = error.copy()
-        _solve(lu_real, pivots_real, h / GAMMA, jac, read, unread, error)
+        _solve(real, h / GAMMA, jac, read, unread, error)
         if work[S_REJECTED] != 0.0 or work[S_HAS_POLY] == 0.0:  # first or rejected step: filter once more
             filtered = rig_rhs(t, y + error, c)
             for i in range(n):
                 error[i] = filtered[i] + correction[i] - f[i]
-            _solve(lu_real, pivots_real, h / GAMMA, jac, read, unread, error)
+            _solve(real, h / GAMMA, jac, read, unread, error)
         error_norm = _rms(error, scale)
         safety = 0.9 * (2 * NEWTON_MAXITER + 1) / (2 * NEWTON_MAXITER + iterations)
         if error_norm > 1.0:
@@ -425,14 +444,14 @@ def radau_step(
         return STATUS_OK
 
 
-@kernel
+@allocating_kernel
 def dense_value(t: float, t_old: float, h: float, y_old: np.ndarray, poly: np.ndarray) -> np.ndarray:
     """The collocation polynomial of the last step at ``t``."""
     x = (t - t_old) / h
     return y_old + poly[:, 0] * x + poly[:, 1] * x * x + poly[:, 2] * x * x * x
 
 
-@kernel
+@allocating_kernel
 def dense_peaks(
     t_end: float,
     t_old: float,
@@ -448,7 +467,7 @@ def dense_peaks(
         moving_gear_peaks(dense_value(t_old + (t_end - t_old) * k / samples, t_old, h, y_old, poly), c, peaks)
 
 
-@kernel
+@allocating_kernel
 def radau_advance(
     t_end: float,
     samples: int,
@@ -464,10 +483,8 @@ def radau_advance(
     jac: np.ndarray,
     read: np.ndarray,
     unread: np.ndarray,
-    lu_real: np.ndarray,
-    pivots_real: np.ndarray,
-    lu_complex: np.ndarray,
-    pivots_complex: np.ndarray,
+    real: Factorization,
+    complex_: Factorization,
     group_of: np.ndarray,
     groups: int,
     pattern: np.ndarray,
@@ -481,8 +498,8 @@ def radau_advance(
     steps = 0
     while True:
         status = radau_step(
-            work, y, f, y_old, poly, c, rtol, atol, jac, read, unread, lu_real, pivots_real, lu_complex,
-            pivots_complex, group_of, groups, pattern, typical,
+            work, y, f, y_old, poly, c, rtol, atol, jac, read, unread, real, complex_, group_of, groups, pattern,
+            typical,
         )  # fmt: skip
         if status != STATUS_OK:
             return status, steps, False
@@ -494,7 +511,7 @@ def radau_advance(
             return STATUS_OK, steps, False
 
 
-@kernel
+@allocating_kernel
 def initial_step(t: float, y: np.ndarray, f: np.ndarray, c: np.ndarray, rtol: float, atol: np.ndarray) -> float:
     """Starting step size (s) from the sizes of y, f and a second derivative (Hairer, Norsett & Wanner I,
     Section II.4), for a method whose error estimate is of order 3."""
@@ -527,7 +544,7 @@ def column_groups(pattern: np.ndarray) -> np.ndarray:
     return group_of
 
 
-@kernel
+@allocating_kernel
 def grouped_jacobian(
     t: float, y: np.ndarray, c: np.ndarray, group_of: np.ndarray, pattern: np.ndarray, typical: np.ndarray
 ) -> np.ndarray:
@@ -571,8 +588,10 @@ class RadauSolver:
         self.jac = np.zeros((n, n))
         self.read, self.unread = np.flatnonzero(group_of >= 0), np.flatnonzero(group_of < 0)
         m = self.read.size  # the linear algebra runs on the states some derivative reads
-        self.lu_real, self.lu_complex = np.zeros((m, m)), np.zeros((m, m), dtype=np.complex128)
-        self.pivots_real, self.pivots_complex = np.zeros(m, dtype=np.int64), np.zeros(m, dtype=np.int64)
+        self.real, self.complex = (
+            (np.zeros((m, m), dtype), np.zeros(m, np.int64), np.zeros((2, m, m + 1), np.int64), np.zeros(m, dtype))
+            for dtype in (np.float64, np.complex128)
+        )
         self.work = np.zeros(S_NEWTON_TOLERANCE + 1)
         self.work[S_T] = self.work[S_T_OLD] = t0
         self.work[S_H] = initial_step(t0, self.y, self.f, c, rtol, self.atol)
@@ -597,8 +616,8 @@ class RadauSolver:
         down-lock, a message when stepping failed: then ``status`` is "failed")."""
         code, steps, reached = radau_advance(
             t_end, samples, peaks, self.work, self.y, self.f, self.y_old, self.poly, self.c, self.rtol, self.atol,
-            self.jac, self.read, self.unread, self.lu_real, self.pivots_real, self.lu_complex, self.pivots_complex,
-            self.group_of, self.groups, self.pattern, self.typical,
+            self.jac, self.read, self.unread, self.real, self.complex, self.group_of, self.groups, self.pattern,
+            self.typical,
         )  # fmt: skip
         if code == STATUS_OK:
             return steps, reached, None

@@ -55,7 +55,7 @@ from freefall_sim.model.hydraulics import (
     line_flow_rate_of_change,
     storage_pressure,
 )
-from freefall_sim.model.jit import kernel
+from freefall_sim.model.jit import allocating_kernel, kernel
 from freefall_sim.model.orifice import Orifice
 from freefall_sim.model.params import ParameterError, ParameterSet
 from freefall_sim.model.tube import TUBE_SIZE, Tube, tube_friction_and_inertance
@@ -525,7 +525,7 @@ def moving_gear_peaks(y: np.ndarray, c: np.ndarray, peaks: np.ndarray) -> None:
         peaks[i, 1] = max(peaks[i, 1], p_ext, p_ret)
 
 
-@kernel
+@allocating_kernel
 def rig_rhs(t: float, y: np.ndarray, c: np.ndarray) -> np.ndarray:
     """dy/dt of the whole rig at state ``y`` for the constants ``c`` (FreefallSystem.pack)."""
     dy = np.empty(STATE_SIZE)
