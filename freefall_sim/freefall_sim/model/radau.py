@@ -234,7 +234,8 @@ def _solve(
     and columns and ``inverse_shift`` = 1 / shift.
 
     No derivative reads an ``unread`` state (an energy quadrature): its column of J is zero, so the read states
-    solve on their own and each unread one follows by substitution, shift x_q - J_qr x_r = b_q."""
+    solve on their own and each unread one follows by substitution, shift x_q - J_qr x_r = b_q, over the read
+    states r its own derivative reads: row u of ``unread`` is (q, their number, their positions in ``read``)."""
     m = read.shape[0]
     x = factors[3]
     for i in range(m):
@@ -242,9 +243,11 @@ def _solve(
     lu_solve(factors[0], factors[1], factors[2], x)
     for i in range(m):
         b[read[i]] = x[i]
-    for q in unread:
+    for u in range(unread.shape[0]):
+        q = unread[u, 0]
         total = b[q]
-        for i in range(m):
+        for e in range(2, 2 + unread[u, 1]):
+            i = unread[u, e]
             total += jac[q, read[i]] * x[i]
         b[q] = total * inverse_shift
 
@@ -444,14 +447,23 @@ def radau_step(
         return STATUS_OK
 
 
+@kernel
+def dense_value_into(t: float, t_old: float, h: float, y_old: np.ndarray, poly: np.ndarray, out: np.ndarray) -> None:
+    """The collocation polynomial of the last step at ``t``, written into ``out``."""
+    x = (t - t_old) / h
+    for i in range(y_old.shape[0]):
+        out[i] = y_old[i] + poly[i, 0] * x + poly[i, 1] * x * x + poly[i, 2] * x * x * x
+
+
 @allocating_kernel
 def dense_value(t: float, t_old: float, h: float, y_old: np.ndarray, poly: np.ndarray) -> np.ndarray:
     """The collocation polynomial of the last step at ``t``."""
-    x = (t - t_old) / h
-    return y_old + poly[:, 0] * x + poly[:, 1] * x * x + poly[:, 2] * x * x * x
+    out = np.empty_like(y_old)
+    dense_value_into(t, t_old, h, y_old, poly, out)
+    return out
 
 
-@allocating_kernel
+@kernel
 def dense_peaks(
     t_end: float,
     t_old: float,
@@ -461,10 +473,13 @@ def dense_peaks(
     samples: int,
     c: np.ndarray,
     peaks: np.ndarray,
+    point: np.ndarray,
 ) -> None:
-    """:func:`moving_gear_peaks` at ``samples + 1`` points of the last step's polynomial on [t_old, t_end]."""
+    """:func:`moving_gear_peaks` at ``samples + 1`` points of the last step's polynomial on [t_old, t_end]
+    (``point``: a state vector to work in)."""
     for k in range(samples + 1):
-        moving_gear_peaks(dense_value(t_old + (t_end - t_old) * k / samples, t_old, h, y_old, poly), c, peaks)
+        dense_value_into(t_old + (t_end - t_old) * k / samples, t_old, h, y_old, poly, point)
+        moving_gear_peaks(point, c, peaks)
 
 
 @allocating_kernel
@@ -496,6 +511,7 @@ def radau_advance(
     Returns (STATUS_* code, steps taken, whether the last step reached a down-lock); the last step's start,
     end and polynomial are left as :func:`radau_step` leaves them."""
     steps = 0
+    point = np.empty(y.shape[0])  # the polynomial's value where the lock and the peaks are looked at
     while True:
         status = radau_step(
             work, y, f, y_old, poly, c, rtol, atol, jac, read, unread, real, complex_, group_of, groups, pattern,
@@ -504,9 +520,10 @@ def radau_advance(
         if status != STATUS_OK:
             return status, steps, False
         steps += 1
-        if lock_reached(dense_value(work[S_T], work[S_T_OLD], work[S_H_PREVIOUS], y_old, poly), c):
+        dense_value_into(work[S_T], work[S_T_OLD], work[S_H_PREVIOUS], y_old, poly, point)
+        if lock_reached(point, c):
             return STATUS_OK, steps, True
-        dense_peaks(work[S_T], work[S_T_OLD], work[S_H_PREVIOUS], y_old, poly, samples, c, peaks)
+        dense_peaks(work[S_T], work[S_T_OLD], work[S_H_PREVIOUS], y_old, poly, samples, c, peaks, point)
         if work[S_T] >= t_end:
             return STATUS_OK, steps, False
 
@@ -586,8 +603,13 @@ class RadauSolver:
         self.y_old = self.y.copy()
         self.poly = np.zeros((n, 3))
         self.jac = np.zeros((n, n))
-        self.read, self.unread = np.flatnonzero(group_of >= 0), np.flatnonzero(group_of < 0)
+        self.read = np.flatnonzero(group_of >= 0)
         m = self.read.size  # the linear algebra runs on the states some derivative reads
+        unread = np.flatnonzero(group_of < 0)
+        self.unread = np.zeros((unread.size, m + 2), np.int64)  # see _solve
+        for u, q in enumerate(unread):
+            positions = np.flatnonzero(pattern[q, self.read])
+            self.unread[u, : 2 + positions.size] = (q, positions.size, *positions)
         self.real, self.complex = (
             (np.zeros((m, m), dtype), np.zeros(m, np.int64), np.zeros((2, m, m + 1), np.int64), np.zeros(m, dtype))
             for dtype in (np.float64, np.complex128)
@@ -628,7 +650,7 @@ class RadauSolver:
     def peaks(self, t_end: float, samples: int, c: np.ndarray, peaks: np.ndarray) -> None:
         """Raise ``peaks`` (see :func:`moving_gear_peaks`) over the last step's polynomial up to ``t_end``."""
         t_old, h = float(self.work[S_T_OLD]), float(self.work[S_H_PREVIOUS])
-        dense_peaks(t_end, t_old, h, self.y_old, self.poly, samples, c, peaks)
+        dense_peaks(t_end, t_old, h, self.y_old, self.poly, samples, c, peaks, np.empty_like(self.y_old))
 
     def dense_output(self) -> Callable[[float], np.ndarray]:
         """The last step's interpolant, y(t) for t in [t_old, t]."""
