@@ -54,7 +54,7 @@ def loopback_cluster(workers: int) -> Iterator[str]:
             started.append(
                 subprocess.Popen(
                     [dask, "worker", address, "--nworkers", str(workers), "--nthreads", "1"]
-                    + ["--no-dashboard", "--host", "127.0.0.1"],
+                    + ["--no-dashboard", "--host", "127.0.0.1", "--preload", "freefall_studies.worker"],
                     stdout=subprocess.DEVNULL,
                     stderr=subprocess.DEVNULL,
                 )

@@ -177,11 +177,16 @@ def test_actuator_sizing_meets_its_margin_and_sets_the_nominal_bores():
 def test_a_sweep_on_a_dask_cluster_started_from_the_command_line_gives_the_local_numbers():
     """A scheduler and two worker processes, started with the dask command as the README says, on loopback over
     TCP."""
+    from dask.distributed import Client
+
     from freefall_studies.cluster import loopback_cluster
+    from freefall_studies.worker import model_loaded
 
     points = lhs_cases([parse_axis("airspeed=60:130"), parse_axis("roll-deg=-4:4")], 12, seed=11)
     with loopback_cluster(2) as address:
         assert address.startswith("tcp://127.0.0.1:")
+        with Client(address) as client:  # the preload loaded the compiled model before any task
+            assert list(client.run(model_loaded).values()) == [True, True]
         on_cluster = run_sweep(points, scheduler=address)
     local = run_sweep(points, workers=1)
     assert on_cluster.cases == local.cases  # every case, in order, bit for bit
