@@ -24,6 +24,13 @@
         </userTransports>
         <useBuiltinTransports>false</useBuiltinTransports>
         <builtin>
+          <discovery_config>
+            <!-- Each participant announces itself every 0.5 s (default 3 s). With unicast discovery, endpoints a
+                 process creates a second or two after it joined the domain (freefall_sim's, after it loads its
+                 model) were seen by the other nodes only at the next announcement: starting a rig took 4 s instead
+                 of 2. The cost: an announcement to each probed port every 0.5 s per participant, on loopback. -->
+            <leaseAnnouncement><sec>0</sec><nanosec>500000000</nanosec></leaseAnnouncement>
+          </discovery_config>
           <!-- Unicast discovery on loopback only: no multicast group is joined on any interface. -->
           <metatrafficUnicastLocatorList>
             <locator><udpv4><address>127.0.0.1</address></udpv4></locator>
