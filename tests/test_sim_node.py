@@ -218,6 +218,26 @@ def test_lockstep_advances_only_on_step(start_sim):
         assert 0.0 <= measured[gear_id] - expected <= TICK + 1e-9
 
 
+def test_a_lockstep_sim_waiting_for_the_monitor_refuses_its_first_step_until_the_monitor_subscribes(
+    node_process, ros_domain
+):
+    # A state stepped out before the monitor matched the sim would be lost to it, and no other would come.
+    node_process([str(SIM_NODE), "--ros-args", "-p", "mode:=lockstep", "-p", "wait_for_monitor:=true"], name="sim")
+    client = RigClient(ros_domain)
+    try:
+        client.wait_for(lambda: client.node.count_publishers(names.RIG_STATE) > 0, 20, "freefall_sim")
+        refused = client.step(1)
+        assert not refused.success and "wait_for_monitor" in refused.message
+        assert stamp_seconds(refused.sim_time) == 0.0 and client.latest() is None  # no tick taken
+        monitor = node_executable(*names.EXECUTABLES["monitor"])
+        node_process([str(monitor), "--ros-args", "-p", "record:=false"], name="monitor")
+        client.wait_for(lambda: client.step(1).success, 20, "the first step, once the monitor subscribes")
+        client.wait_for_sim(timeout=20)
+        assert stamp_seconds(client.snapshot()[0].header.stamp) == pytest.approx(TICK)  # the first tick's state
+    finally:
+        client.close()
+
+
 def test_bad_commands_are_rejected_by_name_and_change_nothing(start_sim):
     _, client = start_sim("lockstep")
     client.publish_raw(names.CMD_RELEASE, ReleaseCommand(gear_ids=["tail_gear"]))

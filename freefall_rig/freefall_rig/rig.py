@@ -85,10 +85,10 @@ class Rig:
         self.domain = domain  # None: a domain leased for this rig alone
         self.bag = Path(bag_dir) if bag_dir else Path(tempfile.mkdtemp(prefix="freefall-bag-")) / "bag"
         self.log_dir = Path(log_dir) if log_dir else self.bag.parent / "logs"
-        # fast mode: the sim's first tick waits for the monitor, so the recording starts at t = 0
+        # fast and lockstep modes: the sim's first tick waits for the monitor, so the recording starts at t = 0
         self.sim_params = {
             "mode": mode,
-            **({"wait_for_monitor": True} if mode == names.FAST else {}),
+            **({"wait_for_monitor": True} if mode != names.REALTIME else {}),
             **(sim_params or {}),
         }
         self.monitor_params = dict(monitor_params or {})
@@ -136,7 +136,7 @@ class Rig:
             if self.mode == names.LOCKSTEP:
                 self._wait(lambda: self.client.node.count_publishers(names.RIG_STATE) > 0, "freefall_sim to start")
                 self._wait(lambda: self.client._release.get_subscription_count() > 0, "freefall_sim to subscribe")
-                self.step(1)
+                self._first_step()
             self.client.wait_for_sim(self.start_timeout)
             self._wait(lambda: self.client.indications, "freefall_monitor to follow the sim")
             return self
@@ -316,6 +316,21 @@ class Rig:
         response = self.client.reset()
         if not response.success:
             raise RigError(f"reset failed: {response.message}")
+
+    def _first_step(self) -> None:
+        """Lockstep: the first tick, once the sim takes it (with wait_for_monitor it refuses until the monitor
+        subscribes; a state published before that would be lost to the monitor, and no other would come)."""
+        answers: list[str] = []
+
+        def stepped() -> bool:
+            response = self.client.step(1)
+            answers.append(response.message)
+            return bool(response.success)
+
+        try:
+            self._wait(stepped, "freefall_sim's first step")
+        except RigError as err:
+            raise RigError(f"{err}; its last answer: {answers[-1] if answers else 'none'}") from None
 
     def step(self, ticks: int) -> None:
         """Advance ``ticks`` ticks (lockstep mode)."""

@@ -124,8 +124,8 @@ class SimNode(Node):
             self,
             "wait_for_monitor",
             False,
-            "fast mode: tick only once freefall_monitor subscribes to the tick topics, so its recording starts at "
-            "the first tick",
+            "fast and lockstep modes: tick only once freefall_monitor subscribes to the tick topics, so its "
+            "recording starts at the first tick (lockstep: the first step is refused until then)",
         )
         params_file = declare_text(
             self,
@@ -339,6 +339,9 @@ class SimNode(Node):
         elif self._failure is not None:
             response.success = False
             response.message = f"the stepping stopped: {self._failure}; call /freefall_sim/reset to start again"
+        elif self.wait_for_monitor and self.core.ticks == 0 and not self._monitor_subscribed():
+            response.success = False
+            response.message = "wait_for_monitor: no tick until freefall_monitor subscribes to the tick topics"
         else:
             done = 0
             while done < request.ticks and self._guarded_tick():
