@@ -265,14 +265,18 @@ class MonitorNode(Node):
         return [qos_of(info.qos_profile) for info in self.get_publishers_info_by_topic(self.resolve_topic_name(topic))]
 
     def _log_time(self) -> int:
-        """Log time of the next message (ns): the ROS clock, except under sim time (fast and lockstep modes) once
-        a state has come: the newest state's stamp, so that each state is logged at its own tick however far
-        this node trails the sim (its ``/clock`` reader runs ahead of the state reader). Strictly increasing;
-        when the clock goes back (a restarted sim's time starts again at 0) the recording goes on from where it
-        was, keeping the new messages' spacing."""
+        """Log time of the next message (ns): the ROS clock, except under sim time (fast and lockstep modes): the
+        newest state's stamp (0 before the first), so that each state is logged at its own tick however far this
+        node trails the sim (its ``/clock`` reader runs ahead of the state reader: a message logged at the clock
+        before the first state pushed that state's log time up to 0.16 s later). Strictly increasing; when the
+        clock goes back (a restarted sim's time starts again at 0) the recording goes on from where it was,
+        keeping the new messages' spacing."""
         clock = self.get_clock()
-        sim_time = self._state_time_ns if clock.ros_time_is_active else None
-        now = (clock.now().nanoseconds if sim_time is None else sim_time) + self._clock_offset
+        if clock.ros_time_is_active:
+            now = self._state_time_ns if self._state_time_ns is not None else 0
+        else:
+            now = clock.now().nanoseconds
+        now += self._clock_offset
         if now <= self._last_ts:
             if now < self._last_ts - CLOCK_JUMP:
                 self._clock_offset += self._last_ts - now  # the clock jumped back
