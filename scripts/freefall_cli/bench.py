@@ -419,7 +419,8 @@ def bench_monitor(repeat: int) -> dict:
 
 def _fast_recording() -> dict:
     """Both nodes in fast mode, the monitor recording: one extension's sim seconds per wall second, and how
-    many of the sim's ticks the bag holds (every one, from the first tick to the report)."""
+    many of the sim's ticks the bag holds (every one, from the first tick to the report). The bag is removed."""
+    import shutil
     import tempfile
     import time
     from pathlib import Path
@@ -430,13 +431,16 @@ def _fast_recording() -> dict:
     from freefall_rig.rig import Rig
 
     work = Path(tempfile.mkdtemp(prefix="freefall-bench-"))
-    with Rig("fast", bag_dir=work / "bag") as rig:
-        released_at, began = rig.sim_now(), time.monotonic()
-        rig.release()
-        report = rig.wait_report()
-        wall = time.monotonic() - began
-        locked_at = max(stamp_seconds(event.lock_time) for event in report.events)
-    stamps = [stamp_seconds(m.header.stamp) for _, _, m in read_messages(work / "bag", {RIG_STATE})]
+    try:
+        with Rig("fast", bag_dir=work / "bag") as rig:
+            released_at, began = rig.sim_now(), time.monotonic()
+            rig.release()
+            report = rig.wait_report()
+            wall = time.monotonic() - began
+            locked_at = max(stamp_seconds(event.lock_time) for event in report.events)
+        stamps = [stamp_seconds(m.header.stamp) for _, _, m in read_messages(work / "bag", {RIG_STATE})]
+    finally:
+        shutil.rmtree(work, ignore_errors=True)  # ~1.5 MB a run, left in /tmp before
     tick = 0.01  # s, the sim's default tick
     ticks = round((max(stamps) - min(stamps)) / tick) + 1
     return {
