@@ -320,17 +320,18 @@ class Rig:
     def _first_step(self) -> None:
         """Lockstep: the first tick, once the sim takes it (with wait_for_monitor it refuses until the monitor
         subscribes; a state published before that would be lost to the monitor, and no other would come)."""
-        answers: list[str] = []
+        last_answer = "none"
 
         def stepped() -> bool:
+            nonlocal last_answer
             response = self.client.step(1)
-            answers.append(response.message)
+            last_answer = response.message
             return bool(response.success)
 
         try:
             self._wait(stepped, "freefall_sim's first step")
         except RigError as err:
-            raise RigError(f"{err}; its last answer: {answers[-1] if answers else 'none'}") from None
+            raise RigError(f"{err}; its last answer: {last_answer}") from None
 
     def step(self, ticks: int) -> None:
         """Advance ``ticks`` ticks (lockstep mode)."""

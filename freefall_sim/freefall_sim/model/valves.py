@@ -92,7 +92,7 @@ def restriction_pressure_drop(flow: float, alpha: float, c: np.ndarray, o: int) 
     # q_r, from -flow at q_r = 0 (no drop, no parallel flow) to q_parallel(drop(flow)) at q_r = flow. Illinois
     # regula falsi keeps the bracket.
     drop = orifice_pressure_drop(flow, c, restrictor)  # the restrictor takes it all
-    mismatch = _parallel_flow(drop, alpha, c, o) + flow - flow
+    mismatch = _parallel_flow(drop, alpha, c, o) + flow - flow  # as the loop's, at share = flow: same rounding
     if (mismatch <= 0.0) if flow > 0.0 else (mismatch >= 0.0):  # the parallel path is shut
         return drop
     a, fa, b, fb = (0.0, -flow, flow, mismatch) if flow > 0.0 else (flow, mismatch, 0.0, -flow)
