@@ -7,11 +7,14 @@ import subprocess
 import sys
 import time
 from pathlib import Path
+from types import SimpleNamespace
 
 import psutil
 import pytest
 
-from freefall_rig.runner import run_scenario
+from freefall_monitor.monitor import Monitor
+from freefall_rig.rig import Rig
+from freefall_rig.runner import run_scenario, settle_time
 from freefall_rig.scenario import ScenarioError, load_scenario
 
 ROOT = Path(os.environ["FREEFALL_ROOT"])
@@ -47,6 +50,30 @@ def test_library_scenario_meets_its_expectations_in_fast_mode(path, tmp_path):
 def test_nominal_scenario_in_realtime_mode(tmp_path):
     result = run_scenario(load_scenario(ROOT / "scenarios" / "nominal.yaml"), mode="realtime", bag=tmp_path / "bag")
     assert result.ok, "\n".join(result.failures)
+
+
+@pytest.mark.unit
+def test_the_indication_window_counts_from_the_report_however_far_the_runner_trails():
+    # A gear locked at 10.74 s with a failed downlock sensor: GEAR DISAGREE is due disagree_time later. In fast
+    # mode the runner's newest state trailed that report by 1.24 s in a failed CI run, and its window ended first.
+    lock, due = 10.74, 10.74 + Monitor().disagree_time
+    windows = {settle_time([lock], lock - trail, expected=1) for trail in (1.24, 0.3, 0.0, -0.5)}
+    assert len(windows) == 1  # the same sim time, whatever the runner had seen
+    assert windows.pop() > due
+    # no report, or fewer than expected: from the latest state seen (the runner gave up waiting there)
+    assert settle_time([], 30.0, expected=1) > 30.0
+    assert settle_time([lock], 30.0, expected=2) > 30.0
+
+
+def test_indication_messages_until_a_time_leave_out_later_indications(tmp_path):
+    def shown(at: float, *messages: str) -> object:
+        return SimpleNamespace(header=SimpleNamespace(stamp=SimpleNamespace(sec=int(at), nanosec=0)), messages=messages)
+
+    rig = Rig("fast", bag_dir=tmp_path / "bag")  # not started: only its client's indications are read
+    rig.client = SimpleNamespace(indications=[shown(1), shown(2, "GEAR DISAGREE"), shown(3, "GEAR DISAGREE", "X")])
+    assert rig.indication_messages() == ["GEAR DISAGREE", "X"]
+    assert rig.indication_messages(until=2.0) == ["GEAR DISAGREE"]
+    assert rig.indication_messages(until=1.5) == []
 
 
 def test_scenario_report_equals_replay_of_its_bag(tmp_path):

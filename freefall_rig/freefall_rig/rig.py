@@ -348,10 +348,13 @@ class Rig:
         """The last GearIndication received."""
         return self.client.indications[-1] if self.client.indications else None
 
-    def indication_messages(self) -> list[str]:
-        """Every indication message seen so far, each once, in order."""
+    def indication_messages(self, until: float | None = None) -> list[str]:
+        """Every indication message seen so far, each once, in order; with ``until`` (s), only those of the
+        indications stamped at or before it (the monitor stamps each with the last state it judged)."""
         seen: list[str] = []
         for msg in list(self.client.indications):
+            if until is not None and stamp_seconds(msg.header.stamp) > until:
+                continue
             for text in msg.messages:
                 if text not in seen:
                     seen.append(text)

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -10,6 +11,7 @@ from freefall_common.gears import DEFAULT_LIMITS, GEAR_IDS
 from freefall_common.limits import LIMIT_NAMES
 from freefall_common.stamps import nanoseconds
 from freefall_common.summary import gear_result, gear_verdict
+from freefall_rig.client import stamp_seconds
 from freefall_rig.rig import Rig
 from freefall_rig.scenario import START_MARGIN, Event, Scenario
 
@@ -130,14 +132,28 @@ def run_scenario(
         expected = scenario.extensions
         while len(rig.client.reports) < expected and rig.sim_time < horizon:
             _advance(rig, min(rig.sim_time + 0.5, horizon))
-        settled = rig.sim_time + SETTLE  # indications that need time to show (GEAR DISAGREE)
+        stamps = [stamp_seconds(report.header.stamp) for report in rig.client.reports]
+        settled = settle_time(stamps, rig.sim_time, expected)
         _advance(rig, settled)  # and the monitor's judgement of it
         if rig.mode != names.LOCKSTEP:  # lockstep waits for the runner: nothing can be late
             result.late_commands = rig.late_commands(settled - TICK)
         result.reports = list(rig.client.reports)
-        result.indication_messages = rig.indication_messages()
+        result.indication_messages = rig.indication_messages(until=settled)
     result.failures = judge_expectations(scenario, result, expected)
     return result
+
+
+def settle_time(report_stamps: Sequence[float], sim_time: float, expected: int) -> float:
+    """Sim time (s) up to which a run's indications count: SETTLE s after the last report's stamp once the
+    ``expected`` reports came, else SETTLE s after ``sim_time`` (the latest state the runner saw).
+
+    Not after ``sim_time`` when the reports came: in fast mode the runner's newest state can trail the monitor's
+    report by a second of sim time or more (thousands of states queue for it), and a window counted from there
+    ended before a GEAR DISAGREE due 2 s after the lock. Counted from the report, the window is the same sim
+    time in every mode, however far the runner trails, and so are the indications it holds."""
+    if report_stamps and len(report_stamps) >= expected:
+        return max(report_stamps) + SETTLE
+    return max([sim_time, *report_stamps]) + SETTLE
 
 
 def _send(rig: Rig, event: Event, at: float) -> None:
