@@ -92,3 +92,35 @@ def test_two_rigs_in_their_own_namespaces_share_a_domain_and_stay_apart(rig_fact
         b.wait_sim_time(a.sim_time)  # b ran all along: its gears stayed up, its monitor has nothing to report
         assert all(g.phase == 0 and g.release_time.sec == 0 for g in b.latest_state().gears)
         assert not b.client.reports and len(a.client.reports) == 1
+
+
+def test_the_client_takes_a_topics_backlog_in_a_few_wake_ups(ros_domain):
+    """rclpy's executor serves each ready subscription once a wake-up; a topic taken one message at a time
+    falls behind whenever its messages queue (a busy machine, a fast sim): the client drains each topic."""
+    import rclpy
+
+    from freefall_common import names
+    from freefall_common.ros import LATCHED_STATE
+    from freefall_interfaces.msg import GearIndication
+    from freefall_rig.client import RigClient
+
+    count = 60
+    context = rclpy.Context()
+    rclpy.init(context=context, domain_id=ros_domain, signal_handler_options=rclpy.SignalHandlerOptions.NO)
+    client = RigClient(ros_domain, name="backlog_client")
+    try:
+        node = rclpy.create_node("backlog_monitor", context=context)
+        publisher = node.create_publisher(GearIndication, names.INDICATION, LATCHED_STATE)
+        client.wait_for(lambda: publisher.get_subscription_count() > 0, 15, "the client matched")
+        wake_ups = []
+        spin_once = client._executor.spin_once
+        with client._lock:  # the client's spinning blocks in its first callback: the messages queue
+            for _ in range(count):
+                publisher.publish(GearIndication())
+            assert publisher.wait_for_all_acked(rclpy.duration.Duration(seconds=10))  # all in the client's queue
+            client._executor.spin_once = lambda *a, **k: (wake_ups.append(1), spin_once(*a, **k))
+        client.wait_for(lambda: len(client.indications) >= count, 15, "every indication taken")
+        assert len(wake_ups) <= 3, f"{count} queued messages took {len(wake_ups)} wake-ups"
+    finally:
+        client.close()
+        rclpy.try_shutdown(context=context)

@@ -24,7 +24,10 @@ if TYPE_CHECKING:
 DEFAULT_TIMEOUT = 30.0  # s of wall time
 COMMAND_MATCH_TIMEOUT = 10.0  # s of wall time a command waits for the sim to be matched to its publisher
 SPIN_PERIOD = 0.1  # s: how soon the spinning thread sees close()
-STATES_PER_WAKE_UP = 100  # taken at most in one go, so that the other topics get their turn
+# Messages of one topic taken at most in one wake-up, so that the other topics get their turn. rclpy's executor
+# serves each ready subscription once a wake-up: a topic taken one message at a time fell behind under load
+# (the monitor's 10 Hz indications trailed by more than 30 s while 100 states a wake-up went through).
+TAKEN_PER_WAKE_UP = 100
 
 
 def stamp_seconds(stamp: Stamp) -> float:
@@ -79,23 +82,28 @@ class RigClient:
         self._fault = node.create_publisher(FaultCommand, names.CMD_FAULT, 10)
         depth = 10_000  # keep everything a fast-mode run sends while the test thread looks elsewhere
 
-        def on_state(msg: object) -> None:
-            # the states waiting behind this one come in the same wake-up (a fast sim sends 1000s a second)
-            states = [msg] + [state for state, _ in take_waiting(self._states, STATES_PER_WAKE_UP)]
-            arrived = time.monotonic()
-            with self._lock:
-                self.states.extend(states)
-                self.state_arrivals.extend([arrived] * len(states))
+        def keep(msg_type: type, topic: str, store: list | deque, qos: object, arrivals: list | None = None) -> None:
+            """Subscribe ``store`` to ``topic``: each wake-up takes the messages waiting behind the first too."""
 
-        self._states = node.create_subscription(RigState, names.RIG_STATE, on_state, depth)
-        node.create_subscription(DiagnosticArray, names.DIAGNOSTICS, self._keep(self.diagnostics), depth)
+            def callback(msg: object) -> None:
+                taken = [msg] + [more for more, _ in take_waiting(subscription, TAKEN_PER_WAKE_UP - 1)]
+                arrived = time.monotonic()
+                with self._lock:
+                    store.extend(taken)
+                    if arrivals is not None:
+                        arrivals.extend([arrived] * len(taken))
+
+            subscription = node.create_subscription(msg_type, topic, callback, qos)
+
+        keep(RigState, names.RIG_STATE, self.states, depth, self.state_arrivals)  # a fast sim sends 1000s a second
+        keep(DiagnosticArray, names.DIAGNOSTICS, self.diagnostics, depth)
         kept = QoSProfile(
             depth=depth, reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.TRANSIENT_LOCAL
         )
-        node.create_subscription(GearIndication, names.INDICATION, self._keep(self.indications), kept)
-        node.create_subscription(LockEvent, names.LOCK_EVENTS, self._keep(self.lock_events), depth)
-        node.create_subscription(ExtensionReport, names.REPORT, self._keep(self.reports), LATCHED)
-        node.create_subscription(SimHeartbeat, names.HEARTBEAT, self._keep(self.heartbeats), 10)
+        keep(GearIndication, names.INDICATION, self.indications, kept)
+        keep(LockEvent, names.LOCK_EVENTS, self.lock_events, depth)
+        keep(ExtensionReport, names.REPORT, self.reports, LATCHED)
+        keep(SimHeartbeat, names.HEARTBEAT, self.heartbeats, 10)
         node.create_subscription(Clock, names.CLOCK, self._on_clock, 1)
         self._executor = SingleThreadedExecutor(context=self.context)
         self._executor.add_node(node)
@@ -103,13 +111,6 @@ class RigClient:
         self._spinning.set()
         self._thread = threading.Thread(target=self._spin, name="freefall-client", daemon=True)
         self._thread.start()
-
-    def _keep(self, store: list) -> Callable[[object], None]:
-        def callback(msg: object) -> None:
-            with self._lock:
-                store.append(msg)
-
-        return callback
 
     def _on_clock(self, msg: object) -> None:
         with self._lock:
