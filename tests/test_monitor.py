@@ -291,6 +291,8 @@ def test_a_sim_restarted_under_the_monitor_interrupts_its_extension_and_the_next
     client.wait_for(lambda: len(client.reports) == 2, 30, "the next extension's report")
     judged = client.reports[-1]
     assert judged.outcome == ExtensionReport.JUDGED and judged.passed, judged.summary
+    # the report and the lock events are on different topics: the last event may arrive after the report
+    client.wait_for(lambda: len(client.lock_events) >= 3, 5, "the new extension's three lock events")
     assert len(client.lock_events) == 3  # the dead sim's extension gave none; the new one gives all three
 
 
