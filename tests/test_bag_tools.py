@@ -12,7 +12,6 @@ import pytest
 
 from freefall_common import names
 from freefall_common.gears import GEAR_IDS
-from freefall_monitor.player import DISCOVERY_WAIT
 from freefall_monitor.reading import bag_info, read_messages
 from freefall_rig.client import RigClient
 from freefall_rig.launching import node_executable
@@ -156,7 +155,11 @@ def test_play_loops_until_stopped_and_starts_where_asked(recording):
         stdout=subprocess.PIPE,
         text=True,
     )
-    time.sleep(DISCOVERY_WAIT + 2.0)  # no subscriber: the whole discovery wait, then passes of ~0.1 s
+    assert process.stdout is not None
+    for line in process.stdout:  # no subscriber: the whole discovery wait, then it plays (however busy the machine)
+        if "playing anyway" in line:
+            break
+    time.sleep(1.5)  # passes of ~0.1 s
     process.send_signal(signal.SIGINT)
     out, _ = process.communicate(timeout=30)
     assert process.returncode == 0
