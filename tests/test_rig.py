@@ -98,9 +98,9 @@ def test_the_client_takes_a_topics_backlog_in_a_few_wake_ups(ros_domain):
     """rclpy's executor serves each ready subscription once a wake-up; a topic taken one message at a time
     falls behind whenever its messages queue (a busy machine, a fast sim): the client drains each topic."""
     import rclpy
+    from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 
     from freefall_common import names
-    from freefall_common.ros import LATCHED_STATE
     from freefall_interfaces.msg import GearIndication
     from freefall_rig.client import RigClient
 
@@ -110,7 +110,11 @@ def test_the_client_takes_a_topics_backlog_in_a_few_wake_ups(ros_domain):
     client = RigClient(ros_domain, name="backlog_client")
     try:
         node = rclpy.create_node("backlog_monitor", context=context)
-        publisher = node.create_publisher(GearIndication, names.INDICATION, LATCHED_STATE)
+        # the monitor's QoS, deep enough that the writer keeps every message until the client has it
+        qos = QoSProfile(
+            depth=count, reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.TRANSIENT_LOCAL
+        )
+        publisher = node.create_publisher(GearIndication, names.INDICATION, qos)
         client.wait_for(lambda: publisher.get_subscription_count() > 0, 15, "the client matched")
         wake_ups = []
         spin_once = client._executor.spin_once
