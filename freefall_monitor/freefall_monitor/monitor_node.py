@@ -82,10 +82,9 @@ RECORDED_TOPICS = {
     names.MARKERS: MarkerArray,
 }
 OWN_TOPICS = frozenset({names.LOCK_EVENTS, names.REPORT, names.INDICATION})  # only this node publishes them
-INDICATION_PERIOD = 0.1  # s (10 Hz), plus at every change
+INDICATION_PERIOD = 0.1  # s (10 Hz), plus at every change; the watchdog looks at the sim at the same period
 CLOCK_JUMP = 1_000_000_000  # ns: the ROS clock going back by more than this is a restarted sim's time
 INFINITE_NS = 9_223_372_036_854_775_807  # rmw's infinite duration
-WATCHDOG_PERIOD = 0.1  # s
 # Reader history per topic: a fast-mode sim outruns this Python node in bursts (and the machine may be busy);
 # a deep history absorbs them, so that every tick reaches the checks and the bag (a test counts them).
 SUBSCRIPTION_DEPTH = 10_000
@@ -181,8 +180,8 @@ class MonitorNode(Node):
         self.create_service(Record, names.RECORD, self._on_record)
         # Timers on the wall clock: under sim time a ROS-clock timer would race in fast mode and stop in lockstep.
         wall = RosClock(clock_type=ClockType.STEADY_TIME)
-        self.create_timer(INDICATION_PERIOD, self._under_lock(self._publish_indication), clock=wall)
-        self.create_timer(WATCHDOG_PERIOD, self._under_lock(self._check_liveness), clock=wall)
+        # one timer for both (every wake-up of the executor rebuilds its wait set)
+        self.create_timer(INDICATION_PERIOD, self._under_lock(self._on_period), clock=wall)
         self.create_timer(1.0, self._under_lock(self._publish_diagnostics), clock=wall)
         if record_at_start:
             try:
@@ -361,11 +360,17 @@ class MonitorNode(Node):
         msg.header.stamp = last.header.stamp if last is not None else Time()
         self._publish(self._indication_pub, names.INDICATION, msg)
 
-    def _check_liveness(self) -> None:
-        """GEAR DATA STALE and an ERROR when the sim's data stops (a sim that waits on purpose is alive)."""
+    def _on_period(self) -> None:
+        """10 Hz: the watchdog's look at the sim, and the indication (also published at every change)."""
+        if not self._check_liveness():
+            self._publish_indication()
+
+    def _check_liveness(self) -> bool:
+        """GEAR DATA STALE and an ERROR when the sim's data stops (a sim that waits on purpose is alive); True
+        when that changed (the indication and the diagnostics are then published)."""
         problem = self.watchdog.problem(time.monotonic())
         if problem == self._stale:
-            return
+            return False
         if problem is None:
             self.get_logger().info("freefall_sim is alive again")
         else:
@@ -373,6 +378,7 @@ class MonitorNode(Node):
         self._stale = problem
         self._publish_indication()
         self._publish_diagnostics()
+        return True
 
     def _publish_diagnostics(self) -> None:
         if self.monitor.last_state is None:
