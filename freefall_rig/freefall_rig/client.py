@@ -19,6 +19,8 @@ from freefall_common.flight import FIELD_NAMES, FlightConditionError
 from freefall_common.stamps import Stamp, seconds
 
 if TYPE_CHECKING:
+    from rclpy.client import Client
+
     from freefall_interfaces.msg import RigState
 
 DEFAULT_TIMEOUT = 30.0  # s of wall time
@@ -107,6 +109,9 @@ class RigClient:
         node.create_subscription(Clock, names.CLOCK, self._on_clock, 1)
         self._executor = SingleThreadedExecutor(context=self.context)
         self._executor.add_node(node)
+        # one service client per (type, service), kept: a new one must first be matched to the server (a few ms,
+        # and up to 0.2 s when discovery is busy), and lockstep runs call the step service many times
+        self._service_clients: dict[tuple[type, str], Client] = {}
         self._spinning = threading.Event()
         self._spinning.set()
         self._thread = threading.Thread(target=self._spin, name="freefall-client", daemon=True)
@@ -263,15 +268,15 @@ class RigClient:
     # ----- services ---------------------------------------------------------------------------------
     def call(self, srv_type: type, service: str, request: object, timeout: float = DEFAULT_TIMEOUT) -> object:
         """Call a service and return its response (TimeoutError if it does not answer)."""
-        client = self.node.create_client(srv_type, service)
-        try:
-            if not client.wait_for_service(timeout_sec=timeout):
-                raise TimeoutError(f"service {service} not available within {timeout:g} s")
-            future = client.call_async(request)
-            self.wait_for(future.done, timeout, f"answer from {service}")
-            return future.result()
-        finally:
-            self.node.destroy_client(client)
+        with self._lock:
+            client = self._service_clients.get((srv_type, service))
+            if client is None:
+                client = self._service_clients[srv_type, service] = self.node.create_client(srv_type, service)
+        if not client.wait_for_service(timeout_sec=timeout):
+            raise TimeoutError(f"service {service} not available within {timeout:g} s")
+        future = client.call_async(request)
+        self.wait_for(future.done, timeout, f"answer from {service}")
+        return future.result()
 
     def reset(self) -> object:
         """Call the sim's reset service; returns the Trigger response."""
