@@ -35,6 +35,7 @@ MAX_DOMAIN_ID = 232  # the highest ROS domain id on Linux (UDP port arithmetic o
 LOCK_DIR = Path(tempfile.gettempdir()) / "freefall-ros-domains"
 
 _PR_SET_PDEATHSIG = 1
+SPIN_PERIOD = 0.05  # s: how soon an in-process node's executor thread sees stop()
 
 
 def node_executable(package: str, executable: str) -> str:
@@ -198,6 +199,7 @@ class InProcessNode:
         self.nodes: list = []
         self._executor = None
         self._thread: threading.Thread | None = None
+        self._spinning = threading.Event()
 
     def start(self) -> InProcessNode:
         """Create the context, the nodes and the executor thread; returns self."""
@@ -215,15 +217,19 @@ class InProcessNode:
         except BaseException:
             self.stop()
             raise
+        self._spinning.set()
         self._thread = threading.Thread(target=self._spin, name="freefall-inprocess-executor", daemon=True)
         self._thread.start()
         return self
 
     def _spin(self) -> None:
+        # The thread stops itself between callbacks: an executor shut down from another thread in the middle of
+        # a callback raises InvalidHandle in this one (rclpy destroys its guard condition under it).
         from rclpy.executors import ExternalShutdownException
 
         with contextlib.suppress(ExternalShutdownException):
-            self._executor.spin()
+            while self._spinning.is_set():
+                self._executor.spin_once(timeout_sec=SPIN_PERIOD)
 
     @property
     def node(self) -> Node:
@@ -232,11 +238,12 @@ class InProcessNode:
 
     def stop(self) -> None:
         """Stop the executor thread, destroy the nodes, shut the context down (idempotent)."""
-        if self._executor is not None:
-            self._executor.shutdown(timeout_sec=2.0)
+        self._spinning.clear()
         if self._thread is not None:
             self._thread.join(timeout=5.0)
             self._thread = None
+        if self._executor is not None:
+            self._executor.shutdown(timeout_sec=2.0)
         for node in self.nodes:
             with contextlib.suppress(Exception):
                 node.destroy_node()
