@@ -127,6 +127,29 @@ def test_realtime_mode_tracks_the_wall_clock(start_sim):
     assert stamp_seconds(locked.header.stamp) - stamp_seconds(moving.header.stamp) == pytest.approx(simulated, rel=0.02)
 
 
+@pytest.mark.parametrize("mode", ["realtime", "fast"])
+def test_heartbeat_and_diagnostics_keep_their_rates_while_ticking_and_held(start_sim, mode):
+    """A stepping thread publishes them between its ticks and while held (the executor's timers only when no
+    thread steps): 10 Hz and 1 Hz of wall time in each state."""
+    from freefall_interfaces.msg import SimHeartbeat
+
+    _, client = start_sim(mode)
+
+    def over(seconds: float) -> tuple[list, int]:
+        seen, arrays = {id(b) for b in client.heartbeats}, len(client.diagnostics)  # heartbeats: a bounded deque
+        time.sleep(seconds)
+        return [b for b in client.heartbeats if id(b) not in seen], len(client.diagnostics) - arrays
+
+    ticking, diagnostics = over(2.0)
+    assert 12 <= len(ticking) <= 28 and all(b.activity == SimHeartbeat.TICKING for b in ticking)
+    assert 1 <= diagnostics <= 3
+    assert client.hold(True).success
+    time.sleep(0.3)  # the heartbeats sent before the hold took effect
+    held, diagnostics = over(2.0)
+    assert 12 <= len(held) <= 28 and all(b.activity == SimHeartbeat.HELD for b in held)
+    assert 1 <= diagnostics <= 3
+
+
 @pytest.mark.parametrize("roll", [0.08, -0.08])
 def test_roll_before_release_separates_the_main_gears_mirrored(start_sim, roll):
     _, client = start_sim("fast")

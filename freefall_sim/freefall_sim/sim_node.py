@@ -181,8 +181,13 @@ class SimNode(Node):
         self.create_service(Hold, names.HOLD, self._on_hold)
         self.add_pre_set_parameters_callback(self._pre_set_parameters)
         self.add_on_set_parameters_callback(self._on_set_parameters)
-        self.create_timer(DIAGNOSTICS_PERIOD, self._publish_diagnostics)
-        self.create_timer(HEARTBEAT_PERIOD, self._publish_heartbeat)
+        # The executor's timers publish them only while no stepping thread runs (lockstep, after a failure): a
+        # stepping thread publishes them itself between ticks (see _publish_due).
+        self._timers = (
+            self.create_timer(DIAGNOSTICS_PERIOD, self._publish_diagnostics),
+            self.create_timer(HEARTBEAT_PERIOD, self._publish_heartbeat),
+        )
+        self._diagnostics_due = self._heartbeat_due = 0.0  # time.monotonic() of their next publication
         self._thread: threading.Thread | None = None
         self._start_stepping()
         self.get_logger().info(f"{self.mode} mode, {self.rate:g} Hz, parameters {params.origin}")
@@ -370,6 +375,8 @@ class SimNode(Node):
             self._thread.start()
 
     def _run(self) -> None:
+        for timer in self._timers:
+            timer.cancel()
         try:
             if self.mode == names.REALTIME:
                 self._realtime_loop()
@@ -378,6 +385,32 @@ class SimNode(Node):
         except Exception as err:  # noqa: BLE001 - any error ends the stepping in a clear, reported state
             if self.context.ok() and not self._stop.is_set():  # not a shutdown invalidating the context
                 self._fail(err)
+        finally:
+            if not self._stop.is_set():  # the stepping failed: the executor's timers take over until a reset
+                for timer in self._timers:
+                    timer.reset()
+
+    def _publish_due(self) -> None:
+        """The heartbeat and the diagnostics, each when its period has passed, from the stepping thread between
+        ticks. Published by the executor's timers, they held the GIL now and then just as a tick fell due (the
+        diagnostics sort the lateness record), and the realtime node's late ticks (p99) were theirs."""
+        now = time.monotonic()
+        if now >= self._heartbeat_due:
+            self._heartbeat_due = now + HEARTBEAT_PERIOD
+            self._publish_heartbeat()
+        if now >= self._diagnostics_due:
+            self._diagnostics_due = now + DIAGNOSTICS_PERIOD
+            self._publish_diagnostics()
+
+    def _sleep_until(self, due: float) -> bool:
+        """Wait for time.monotonic() to reach ``due`` (publishing what falls due meanwhile, at slow tick rates);
+        False when the node stops."""
+        while (delay := due - time.monotonic()) > 0:
+            if self._stop.wait(min(delay, HEARTBEAT_PERIOD)):
+                return False
+            if delay > HEARTBEAT_PERIOD:
+                self._publish_due()
+        return True
 
     def _guarded_tick(self) -> bool:
         """One tick on the caller's thread (lockstep); False when it failed (the stepping then stops)."""
@@ -402,6 +435,7 @@ class SimNode(Node):
         """Block while /freefall_sim/hold holds the sim; False when the node stops meanwhile."""
         while self._held.is_set():
             self._activity = Activity.HELD
+            self._publish_due()
             if self._stop.wait(FAST_MODE_WAIT * 10):
                 return False
         self._activity = Activity.TICKING
@@ -419,8 +453,7 @@ class SimNode(Node):
                 self._rebase = False
                 schedule.rebase(1.0 / (self.rate * self.real_time_factor), time.monotonic())
             due = schedule.next_due()
-            delay = due - time.monotonic()
-            if delay > 0 and self._stop.wait(delay):
+            if not self._sleep_until(due):
                 break
             now = time.monotonic()
             self._lateness.append(max(now - due, 0.0))
@@ -429,6 +462,7 @@ class SimNode(Node):
             for _ in range(behind):
                 self._tick(publish=False)
             self._tick()
+            self._publish_due()
 
     def _fast_loop(self) -> None:
         """Tick back to back, yielding the GIL between ticks, within fast_max_lead of the monitor (and, with
@@ -436,6 +470,7 @@ class SimNode(Node):
         if self.wait_for_monitor and self.core.ticks == 0:
             self._activity = Activity.WAITING_FOR_MONITOR
             while not self._monitor_subscribed():
+                self._publish_due()
                 if self._stop.wait(FAST_MODE_WAIT * 10):
                     return
             self._activity = Activity.TICKING
@@ -458,6 +493,7 @@ class SimNode(Node):
                 self._paced += time.monotonic() - began
             else:
                 self._tick()
+            self._publish_due()
 
     def _monitor_subscribed(self) -> bool:
         """Whether freefall_monitor (in this namespace) subscribes to every tick topic, and is matched."""
