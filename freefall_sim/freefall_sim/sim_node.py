@@ -386,9 +386,8 @@ class SimNode(Node):
             if self.context.ok() and not self._stop.is_set():  # not a shutdown invalidating the context
                 self._fail(err)
         finally:
-            if (
-                not self._stop.is_set() and self.context.ok()
-            ):  # it failed: the executor's timers take over until a reset
+            # the stepping failed (not a stop, not a shutdown): the executor's timers take over until a reset
+            if not self._stop.is_set() and self.context.ok():
                 for timer in self._timers:
                     timer.reset()
 
