@@ -5,6 +5,7 @@ The only module of :mod:`freefall_common` that imports ROS.
 
 from __future__ import annotations
 
+import contextlib
 import math
 import signal
 import threading
@@ -15,7 +16,7 @@ import rclpy
 from builtin_interfaces.msg import Time
 from rcl_interfaces.msg import FloatingPointRange, ParameterDescriptor
 from rclpy.exceptions import ParameterException
-from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
+from rclpy.executors import Executor, ExternalShutdownException, SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.publisher import Publisher
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
@@ -177,6 +178,15 @@ def take_waiting(subscription: Subscription, limit: int) -> list[tuple[object, d
                 break
             taken.append(message)
     return taken
+
+
+def spin_while(executor: Executor, running: threading.Event, period: float = SIGNAL_POLL) -> None:
+    """Spin ``executor`` on this thread until ``running`` is cleared (seen within ``period`` s), then return; shut
+    the executor down only after that. Shut down from another thread in the middle of a callback, an executor
+    raises InvalidHandle in the spinning one (rclpy destroys its guard condition under it)."""
+    with contextlib.suppress(ExternalShutdownException):
+        while running.is_set():
+            executor.spin_once(timeout_sec=period)
 
 
 def run_node(make_node: Callable[[], Node], label: str, args: list[str] | None = None) -> int:

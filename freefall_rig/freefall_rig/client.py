@@ -127,10 +127,9 @@ class RigClient:
             return self.clock_samples[-1] if self.clock_samples else None
 
     def _spin(self) -> None:
-        # The spinning thread stops itself: an executor shut down from another thread mid-callback raises
-        # InvalidHandle in this one (rclpy destroys its guard condition under it).
-        while self._spinning.is_set():
-            self._executor.spin_once(timeout_sec=SPIN_PERIOD)
+        from freefall_common.ros import spin_while
+
+        spin_while(self._executor, self._spinning, SPIN_PERIOD)
 
     # ----- waiting ----------------------------------------------------------------------------------
     def wait_for(

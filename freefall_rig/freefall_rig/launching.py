@@ -35,7 +35,6 @@ MAX_DOMAIN_ID = 232  # the highest ROS domain id on Linux (UDP port arithmetic o
 LOCK_DIR = Path(tempfile.gettempdir()) / "freefall-ros-domains"
 
 _PR_SET_PDEATHSIG = 1
-SPIN_PERIOD = 0.05  # s: how soon an in-process node's executor thread sees stop()
 
 
 def node_executable(package: str, executable: str) -> str:
@@ -223,13 +222,9 @@ class InProcessNode:
         return self
 
     def _spin(self) -> None:
-        # The thread stops itself between callbacks: an executor shut down from another thread in the middle of
-        # a callback raises InvalidHandle in this one (rclpy destroys its guard condition under it).
-        from rclpy.executors import ExternalShutdownException
+        from freefall_common.ros import spin_while
 
-        with contextlib.suppress(ExternalShutdownException):
-            while self._spinning.is_set():
-                self._executor.spin_once(timeout_sec=SPIN_PERIOD)
+        spin_while(self._executor, self._spinning)
 
     @property
     def node(self) -> Node:

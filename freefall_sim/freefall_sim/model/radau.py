@@ -602,6 +602,7 @@ class RadauSolver:
         self.f = rig_rhs(t0, self.y, c)
         self.y_old = self.y.copy()
         self.poly = np.zeros((n, 3))
+        self._point = np.empty(n)  # where peaks() evaluates the polynomial (once a tick: no array a call)
         self.jac = np.zeros((n, n))
         self.read = np.flatnonzero(group_of >= 0)
         m = self.read.size  # the linear algebra runs on the states some derivative reads
@@ -650,7 +651,7 @@ class RadauSolver:
     def peaks(self, t_end: float, samples: int, c: np.ndarray, peaks: np.ndarray) -> None:
         """Raise ``peaks`` (see :func:`moving_gear_peaks`) over the last step's polynomial up to ``t_end``."""
         t_old, h = float(self.work[S_T_OLD]), float(self.work[S_H_PREVIOUS])
-        dense_peaks(t_end, t_old, h, self.y_old, self.poly, samples, c, peaks, np.empty_like(self.y_old))
+        dense_peaks(t_end, t_old, h, self.y_old, self.poly, samples, c, peaks, self._point)
 
     def dense_output(self) -> Callable[[float], np.ndarray]:
         """The last step's interpolant, y(t) for t in [t_old, t]."""
