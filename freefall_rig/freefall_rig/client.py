@@ -290,9 +290,12 @@ class RigClient:
         return self.call(Hold, names.service_of(names.SIM_NODE, names.HOLD), Hold.Request(hold=held))
 
     def step(self, ticks: int) -> object:
-        """Call the sim's step service (lockstep mode); returns the Step response."""
+        """Call the sim's step service (lockstep mode), once the commands published before it are in the sim's
+        queues (which it takes before a service request): a release sent just before the step ticks in it.
+        Returns the Step response."""
         from freefall_interfaces.srv import Step
 
+        self.wait_delivered()
         return self.call(Step, names.service_of(names.SIM_NODE, names.STEP), Step.Request(ticks=ticks))
 
     def set_parameters(self, node_name: str, **values: object) -> list:
