@@ -23,6 +23,7 @@ node's clock in realtime) waits for that time: scripted scenarios are then exact
 
 from __future__ import annotations
 
+import os
 import statistics
 import threading
 import time
@@ -85,9 +86,6 @@ MAX_STEP_TICKS = 1_000_000
 # setup/fastdds_loopback.xml), so the history must hold more than that long; 10 (the contract's depth, kept in
 # realtime mode) lasts 10 ms there. Subscribers see no difference but the holes that do not appear.
 BURST_DEPTH = 2000
-# Fast mode sleeps this long between ticks: a real sleep hands the GIL to the executor thread (commands,
-# services); without it the stepping thread, which drops the GIL only inside rclpy calls, starves it.
-FAST_MODE_YIELD = 1e-4  # s
 # Fast mode keeps pace with the monitor (its indications carry the stamp of the last state it judged, at 10 Hz of
 # wall time and at every change): a Python monitor handles ~3 messages a tick at well under the sim's ~2000
 # ticks/s, and a queue that grows without end first slows it further, then loses ticks. A monitor whose
@@ -466,7 +464,7 @@ class SimNode(Node):
             self._publish_due()
 
     def _fast_loop(self) -> None:
-        """Tick back to back, yielding the GIL between ticks, within fast_max_lead of the monitor (and, with
+        """Tick back to back, handing the GIL over between ticks, within fast_max_lead of the monitor (and, with
         wait_for_monitor, only once it has subscribed)."""
         if self.wait_for_monitor and self.core.ticks == 0:
             self._activity = Activity.WAITING_FOR_MONITOR
@@ -488,11 +486,17 @@ class SimNode(Node):
                         f"no indication from freefall_monitor for {MONITOR_PATIENCE:g} s: fast mode runs free"
                     )
             self._activity = Activity.WAITING_FOR_MONITOR if waiting else Activity.TICKING
-            if self._stop.wait(FAST_MODE_WAIT if waiting else FAST_MODE_YIELD):
-                break
             if waiting:
+                if self._stop.wait(FAST_MODE_WAIT):
+                    break
                 self._paced += time.monotonic() - began
             else:
+                # Between ticks the GIL goes to the executor's thread (commands, services) if it waits for it:
+                # sched_yield drops it and lets that thread run. Not a timed wait: Event.wait(0.1 ms) slept
+                # 0.15-0.3 ms, as long as the tick itself, and halved fast mode's speed.
+                os.sched_yield()
+                if self._stop.is_set():
+                    break
                 self._tick()
             self._publish_due()
 
