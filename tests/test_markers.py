@@ -6,10 +6,11 @@ import math
 
 import pytest
 from builtin_interfaces.msg import Time
+from rclpy.serialization import serialize_message
 
 from freefall_common import names
 from freefall_common.gears import GEAR_IDS, GEARS, Phase, Swing
-from freefall_sim.messages import FRAME, MARKER_RATE, PHASE_COLOURS, gear_markers
+from freefall_sim.messages import FRAME, MARKER_RATE, PHASE_COLOURS, GearDrawing, gear_markers
 from freefall_sim.model import load_nominal
 from freefall_sim.rig_core import RigCore
 
@@ -43,6 +44,18 @@ def test_markers_draw_each_leg_and_actuator_where_the_model_has_them(alpha):
     left, right = drawn.markers[3:6], drawn.markers[6:9]
     for a, b in zip(left[0].points + left[2].points, right[0].points + right[2].points):
         assert (a.x, a.y, a.z) == pytest.approx((b.x, -b.y, b.z))
+
+
+def test_a_drawing_redrawn_is_the_same_as_one_drawn_afresh():
+    core = RigCore(load_nominal(), 0.01)
+    drawing = GearDrawing()
+    phases = [Phase.UPLOCKED, Phase.IN_TRANSIT, Phase.DOWNLOCKED, Phase.IN_TRANSIT]
+    for step, (alpha, phase) in enumerate(zip([0.0, 0.7, math.pi / 2, 0.2], phases)):
+        outputs = [dataclasses.replace(out, angle=alpha + 0.1 * i, phase=phase) for i, out in enumerate(core.outputs())]
+        stamp = Time(sec=step, nanosec=10 * step)
+        redrawn = drawing.draw(core, outputs, stamp)
+        assert serialize_message(redrawn) == serialize_message(gear_markers(core, outputs, stamp))
+        assert all(leg.color == PHASE_COLOURS[phase] for leg in redrawn.markers[0::3])
 
 
 def test_a_recording_holds_the_markers_at_their_display_rate_and_each_phase_change_at_once(rig_factory):

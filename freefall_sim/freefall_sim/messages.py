@@ -8,7 +8,7 @@ from builtin_interfaces.msg import Time
 from diagnostic_msgs.msg import DiagnosticStatus, KeyValue
 from geometry_msgs.msg import Point
 from sensor_msgs.msg import JointState
-from std_msgs.msg import ColorRGBA
+from std_msgs.msg import ColorRGBA, Header
 from visualization_msgs.msg import Marker, MarkerArray
 
 from freefall_common.flight import FIELD_NAMES, FlightCondition
@@ -117,49 +117,77 @@ def status(name: str, level: bytes, message: str, values: dict[str, str]) -> Dia
     )
 
 
-def _frame_point(gear: Gear, u: float, v: float) -> Point:
-    """A point of ``gear``'s swing plane (``u`` along the stowed gear, ``v`` square to it, up; m) in the
-    aircraft frame. A nose gear stows forward (+x); a main gear stows inboard."""
+def _place(point: Point, gear: Gear, u: float, v: float) -> None:
+    """Move ``point`` to a point of ``gear``'s swing plane (``u`` along the stowed gear, ``v`` square to it, up;
+    m) in the aircraft frame. A nose gear stows forward (+x); a main gear stows inboard."""
     if gear.swing is Swing.LONGITUDINAL:
-        return Point(x=NOSE_PIVOT_X + u, y=0.0, z=v)
-    return Point(x=0.0, y=gear.side * (MAIN_PIVOT_Y - u), z=v)
+        point.x, point.y, point.z = NOSE_PIVOT_X + u, 0.0, v
+    else:
+        point.x, point.y, point.z = 0.0, gear.side * (MAIN_PIVOT_Y - u), v
+
+
+class GearDrawing:
+    """Each gear drawn at its angle in frame ``aircraft``: leg (a line, coloured by phase), wheel and actuator
+    (barrel end on the structure to the rod end on the leg), as RViz and Foxglove's 3D panel show.
+
+    One MarkerArray, built once and redrawn: a new one took ~160 us to build (rosidl's constructors build every
+    nested field of nine markers), a redraw moves its points in ~10 us. :meth:`draw` returns the same array
+    each time, so publish (or copy) it before the next draw."""
+
+    def __init__(self) -> None:
+        self._header = Header(frame_id=FRAME)  # one header for every marker: one stamp to set a draw
+        half = math.sqrt(0.5)
+        markers = []
+        for index, gear in enumerate(GEARS):
+
+            def marker(
+                kind: int, number: int, colour: ColorRGBA, first: int = 3 * index, ns: str = gear.gear_id
+            ) -> Marker:
+                m = Marker(ns=ns, id=first + number, type=kind, action=Marker.ADD, color=colour)
+                m.header = self._header
+                m.pose.orientation.w = 1.0
+                return m
+
+            leg = marker(Marker.LINE_LIST, 0, PHASE_COLOURS[Phase.UPLOCKED])
+            leg.scale.x = 0.12
+            leg.points = [Point(), Point()]
+            wheel = marker(Marker.CYLINDER, 1, ColorRGBA(r=0.1, g=0.1, b=0.1, a=1.0))
+            # a cylinder's axis is its z: turned onto the axle, square to the swing plane (y: nose, x: mains)
+            if gear.swing is Swing.LONGITUDINAL:
+                wheel.pose.orientation.x, wheel.pose.orientation.w = half, half
+            else:
+                wheel.pose.orientation.y, wheel.pose.orientation.w = half, half
+            wheel.scale.x = wheel.scale.y = WHEEL_DIAMETER
+            wheel.scale.z = WHEEL_WIDTH
+            actuator = marker(Marker.LINE_LIST, 2, ACTUATOR_COLOUR)
+            actuator.scale.x = 0.06
+            actuator.points = [Point(), Point()]
+            markers += [leg, wheel, actuator]
+        self._array = MarkerArray(markers=markers)
+
+    def draw(self, core: RigCore, outputs: list[GearOutputs], stamp: Time) -> MarkerArray:
+        """The markers of the gears at ``outputs`` (geometry from ``core``'s model), stamped ``stamp``."""
+        self._header.stamp = stamp
+        markers = self._array.markers
+        for index, (gear, out, model) in enumerate(zip(GEARS, outputs, core.simulation.system.gears)):
+            leg, wheel, actuator = markers[3 * index : 3 * index + 3]
+            act = model.actuator
+            alpha = out.angle
+            leg_end = (model.body.length * math.cos(alpha), -model.body.length * math.sin(alpha))
+            rod_angle = act.gear_attachment_angle - alpha
+            rod_end = (
+                act.gear_attachment_radius * math.cos(rod_angle),
+                act.gear_attachment_radius * math.sin(rod_angle),
+            )
+            leg.color = PHASE_COLOURS[out.phase]
+            _place(leg.points[0], gear, 0.0, 0.0)
+            _place(leg.points[1], gear, *leg_end)
+            _place(wheel.pose.position, gear, *leg_end)
+            _place(actuator.points[0], gear, act.structure_x, act.structure_y)
+            _place(actuator.points[1], gear, *rod_end)
+        return self._array
 
 
 def gear_markers(core: RigCore, outputs: list[GearOutputs], stamp: Time) -> MarkerArray:
-    """Each gear drawn at its angle in frame ``aircraft``: leg (a line, coloured by phase), wheel and
-    actuator (barrel end on the structure to the rod end on the leg), as RViz and Foxglove's 3D panel show."""
-    markers = []
-    for index, (gear, out, model) in enumerate(zip(GEARS, outputs, core.simulation.system.gears)):
-        act = model.actuator
-        alpha = out.angle
-        leg_end = (model.body.length * math.cos(alpha), -model.body.length * math.sin(alpha))
-        phase = act.gear_attachment_angle - alpha
-        rod_end = (act.gear_attachment_radius * math.cos(phase), act.gear_attachment_radius * math.sin(phase))
-        colour = PHASE_COLOURS[out.phase]
-
-        def marker(
-            kind: int, number: int, colour: ColorRGBA = colour, ns: str = gear.gear_id, first: int = 3 * index
-        ) -> Marker:
-            m = Marker(ns=ns, id=first + number, type=kind, action=Marker.ADD, color=colour)
-            m.header.stamp, m.header.frame_id = stamp, FRAME
-            m.pose.orientation.w = 1.0
-            return m
-
-        leg = marker(Marker.LINE_LIST, 0)
-        leg.scale.x = 0.12
-        leg.points = [_frame_point(gear, 0.0, 0.0), _frame_point(gear, *leg_end)]
-        wheel = marker(Marker.CYLINDER, 1, ColorRGBA(r=0.1, g=0.1, b=0.1, a=1.0))
-        wheel.pose.position = _frame_point(gear, *leg_end)
-        # a cylinder's axis is its z: turn it onto the axle, square to the swing plane (y for the nose, x for a main)
-        half = math.sqrt(0.5)
-        if gear.swing is Swing.LONGITUDINAL:
-            wheel.pose.orientation.x, wheel.pose.orientation.w = half, half
-        else:
-            wheel.pose.orientation.y, wheel.pose.orientation.w = half, half
-        wheel.scale.x = wheel.scale.y = WHEEL_DIAMETER
-        wheel.scale.z = WHEEL_WIDTH
-        actuator = marker(Marker.LINE_LIST, 2, ACTUATOR_COLOUR)
-        actuator.scale.x = 0.06
-        actuator.points = [_frame_point(gear, act.structure_x, act.structure_y), _frame_point(gear, *rod_end)]
-        markers += [leg, wheel, actuator]
-    return MarkerArray(markers=markers)
+    """The gears drawn at ``outputs`` in a MarkerArray of their own (see :class:`GearDrawing`)."""
+    return GearDrawing().draw(core, outputs, stamp)

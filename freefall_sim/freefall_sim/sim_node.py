@@ -63,7 +63,7 @@ from freefall_common.stamps import seconds
 from freefall_interfaces.msg import FaultCommand, GearIndication, ReleaseCommand, RigState, SimHeartbeat
 from freefall_interfaces.msg import FlightCondition as FlightConditionMsg
 from freefall_interfaces.srv import Hold, Step
-from freefall_sim.messages import MARKER_RATE, gear_markers, joint_state_msg, rig_state_msg, status
+from freefall_sim.messages import MARKER_RATE, GearDrawing, joint_state_msg, rig_state_msg, status
 from freefall_sim.model import GearOutputs, ParameterError, cross_check, load_parameters
 from freefall_sim.model.extension import warm_up
 from freefall_sim.model.params import ParameterSet
@@ -167,6 +167,7 @@ class SimNode(Node):
         self._heartbeat_pub = self.create_publisher(SimHeartbeat, names.HEARTBEAT, QOS_DEPTH)
         self._clock_pub = self.create_publisher(Clock, names.CLOCK, depth) if self.mode != names.REALTIME else None
         self._marker_pub = self.create_publisher(MarkerArray, names.MARKERS, depth)
+        self._drawing = GearDrawing()
         self._markers_due = 0  # ns of the rig's clock: the next gear markers are drawn at this stamp or after
         self._drawn_phases: tuple[Phase, ...] = ()  # each gear's phase as last drawn: a change is drawn at once
         self.create_subscription(ReleaseCommand, names.CMD_RELEASE, self._on_release, QOS_DEPTH)
@@ -547,7 +548,7 @@ class SimNode(Node):
         clock_went_back = now < self._markers_due - MARKER_PERIOD_NS
         if now >= self._markers_due or phases != self._drawn_phases or clock_went_back:
             self._markers_due, self._drawn_phases = now + MARKER_PERIOD_NS, phases
-            self._marker_pub.publish(gear_markers(self.core, outputs, stamp))
+            self._marker_pub.publish(self._drawing.draw(self.core, outputs, stamp))
 
     # ----- diagnostics ----------------------------------------------------------------------------
     def _publish_diagnostics(self, extra: DiagnosticStatus | None = None) -> None:
