@@ -14,7 +14,8 @@ from rclpy.qos import QoSProfile, ReliabilityPolicy
 from rclpy.serialization import deserialize_message
 from std_msgs.msg import String
 
-from freefall_monitor.intake import TAKE_LIMIT, Intake
+from freefall_common.reader import TAKE_LIMIT
+from freefall_monitor.intake import Intake
 from freefall_rig.launching import lease_domain
 
 TOPICS = [("intake_a", String), ("intake_b", String)]

@@ -1,6 +1,6 @@
 """What the rig's ROS nodes share: stamps as messages, and the console entry point's life cycle.
 
-The only module of :mod:`freefall_common` that imports ROS.
+With :mod:`freefall_common.reader`, the only modules of :mod:`freefall_common` that import ROS.
 """
 
 from __future__ import annotations

@@ -1,0 +1,119 @@
+"""Subscriptions served off rclpy's executor: a thread of their own, waiting on a wait set of their own.
+
+rclpy's executor rebuilds its wait set from every entity of its nodes (each subscription and its QoS event
+handlers, each publisher's event handlers, the services, the timers) on every wake-up, in Python: 0.1-0.2 ms,
+paid once a message by a topic that comes at a fast sim's tick rate (1-3 kHz). A :class:`Reader`'s
+subscriptions belong to a callback group the executor never runs; one thread waits on them alone (the binding
+rclpy's own ``wait_for_message`` waits with) and on each wake-up takes every waiting message of every topic, up to
+:data:`TAKE_LIMIT` a topic, and hands them over in one batch.
+
+The subscriptions have no QoS event handlers (the executor would wake for their events, and with the
+subscription outside its wait set it would wake in a loop): :meth:`Reader.unmatched` tells instead which
+topics have a publisher this node discovered but could not match (incompatible QoS).
+"""
+
+from __future__ import annotations
+
+import threading
+from collections.abc import Callable
+
+from rclpy.callback_groups import CallbackGroup
+from rclpy.event_handler import SubscriptionEventCallbacks
+from rclpy.impl.implementation_singleton import rclpy_implementation as _rclpy
+from rclpy.node import Node
+from rclpy.qos import QoSProfile
+from rclpy.subscription import Subscription
+
+from freefall_common.ros import publishers_matched, take_waiting
+
+# Per topic and wake-up, at most this many messages: the other topics get their turn while the reader catches up.
+TAKE_LIMIT = 100
+STOP_POLL_NS = 100_000_000  # how soon the thread sees stop() (ns)
+
+Taken = list[tuple[object, dict[str, int]]]  # (message, or CDR bytes when raw; its info) oldest first
+Batch = list[tuple[str, Taken]]  # (topic as subscribed, what was taken) for each topic with a message waiting
+
+
+class _NotByTheExecutor(CallbackGroup):
+    """A callback group whose entities rclpy's executor never waits on or runs."""
+
+    def can_execute(self, entity: object) -> bool:
+        return False
+
+    def beginning_execution(self, entity: object) -> bool:
+        return False
+
+    def ending_execution(self, entity: object) -> None:
+        pass
+
+
+class Reader:
+    """Subscriptions of ``node`` whose messages a thread of their own takes, calling ``handle(batch)`` once a
+    wake-up with everything that waited (a :data:`Batch`)."""
+
+    def __init__(self, node: Node, handle: Callable[[Batch], None], name: str = "freefall-reader") -> None:
+        self._node, self._handle = node, handle
+        self._group = _NotByTheExecutor()
+        self._subscriptions: list[tuple[str, Subscription]] = []
+        self.failure: Exception | None = None  # what ended the thread, for the owner to raise
+        self.wake_ups = 0  # wake-ups that found a message
+        self._running = threading.Event()
+        self._thread = threading.Thread(target=self._run, name=name, daemon=True)
+
+    def subscribe(self, msg_class: type, topic: str, qos: QoSProfile | int, raw: bool = False) -> Subscription:
+        """Subscribe to ``topic`` (before :meth:`start`); ``raw``: hand over CDR bytes, not messages."""
+        subscription = self._node.create_subscription(
+            msg_class,
+            topic,
+            lambda _message: None,
+            qos,
+            raw=raw,
+            callback_group=self._group,
+            event_callbacks=SubscriptionEventCallbacks(use_default_callbacks=False),
+        )
+        self._subscriptions.append((topic, subscription))
+        return subscription
+
+    def start(self) -> None:
+        """Start taking messages."""
+        self._running.set()
+        self._thread.start()
+
+    def stop(self) -> None:
+        """Stop taking messages (returns once the thread is done; the subscriptions stay)."""
+        self._running.clear()
+        if self._thread.is_alive():
+            self._thread.join()
+
+    def _run(self) -> None:
+        context = self._node.context
+        wait_set = _rclpy.WaitSet(len(self._subscriptions), 0, 0, 0, 0, 0, context.handle)
+        try:
+            while self._running.is_set() and context.ok():
+                wait_set.clear_entities()
+                for _, subscription in self._subscriptions:
+                    wait_set.add_subscription(subscription.handle)
+                wait_set.wait(STOP_POLL_NS)
+                if wait_set.get_ready_entities("subscription"):
+                    self.wake_ups += 1
+                    batch = [
+                        (topic, taken) for topic, sub in self._subscriptions if (taken := take_waiting(sub, TAKE_LIMIT))
+                    ]
+                    if batch:
+                        self._handle(batch)
+        except Exception as err:  # noqa: BLE001 - any failure ends the thread and is raised by check()
+            self.failure = err
+
+    def unmatched(self) -> dict[str, tuple[int, int]]:
+        """Topics with a publisher discovered but not matched: topic -> (publishers discovered, matched)."""
+        found = {}
+        for _, subscription in self._subscriptions:
+            discovered, matched = publishers_matched(self._node, subscription)
+            if matched < discovered:
+                found[subscription.topic_name] = (discovered, matched)
+        return found
+
+    def check(self) -> None:
+        """Raise, in the caller's thread, the exception that ended the reader's thread (if one did)."""
+        if self.failure is not None:
+            raise RuntimeError(f"the reader thread {self._thread.name} failed") from self.failure
