@@ -95,8 +95,8 @@ def test_two_rigs_in_their_own_namespaces_share_a_domain_and_stay_apart(rig_fact
 
 
 def test_the_client_takes_a_topics_backlog_in_a_few_wake_ups(ros_domain):
-    """rclpy's executor serves each ready subscription once a wake-up; a topic taken one message at a time
-    falls behind whenever its messages queue (a busy machine, a fast sim): the client drains each topic."""
+    """A topic whose messages queue (a busy machine, a fast sim) is drained at each wake-up of the client's
+    reader: rclpy's executor would serve it one message a wake-up, and it fell behind."""
     import rclpy
     from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 
@@ -116,15 +116,14 @@ def test_the_client_takes_a_topics_backlog_in_a_few_wake_ups(ros_domain):
         )
         publisher = node.create_publisher(GearIndication, names.INDICATION, qos)
         client.wait_for(lambda: publisher.get_subscription_count() > 0, 15, "the client matched")
-        wake_ups = []
-        spin_once = client._executor.spin_once
-        with client._lock:  # the client's spinning blocks in its first callback: the messages queue
+        with client._lock:  # the client's reader blocks in its first hand-over: the messages queue
             for _ in range(count):
                 publisher.publish(GearIndication())
             assert publisher.wait_for_all_acked(rclpy.duration.Duration(seconds=10))  # all in the client's queue
-            client._executor.spin_once = lambda *a, **k: (wake_ups.append(1), spin_once(*a, **k))
+            woken = client._reader.wake_ups
         client.wait_for(lambda: len(client.indications) >= count, 15, "every indication taken")
-        assert len(wake_ups) <= 3, f"{count} queued messages took {len(wake_ups)} wake-ups"
+        wake_ups = client._reader.wake_ups - woken
+        assert wake_ups <= 3, f"{count} queued messages took {wake_ups} wake-ups"
     finally:
         client.close()
         rclpy.try_shutdown(context=context)

@@ -1,7 +1,8 @@
 """A client of the rig's topics and services: what a test (or a user's own script) drives the nodes with.
 
-:class:`RigClient` runs its own rclpy context and executor thread on a given domain, keeps every
-``RigState`` (and diagnostics, indications, lock events, reports) it receives, and publishes commands. A command
+:class:`RigClient` runs its own rclpy context on a given domain, keeps every ``RigState`` (and diagnostics,
+indications, lock events, reports) it receives, taken by a reader thread off rclpy's executor (a fast sim sends
+states and ``/clock`` at 1-3 kHz), and publishes commands; an executor thread serves its service calls. A command
 can carry a stamp (``at=``, seconds of sim time in fast/lockstep mode) so that the sim node applies it exactly at
 that time, whatever the wall-clock timing of the publisher.
 """
@@ -21,15 +22,12 @@ from freefall_common.stamps import Stamp, seconds
 if TYPE_CHECKING:
     from rclpy.client import Client
 
+    from freefall_common.reader import Batch
     from freefall_interfaces.msg import RigState
 
 DEFAULT_TIMEOUT = 30.0  # s of wall time
 COMMAND_MATCH_TIMEOUT = 10.0  # s of wall time a command waits for the sim to be matched to its publisher
 SPIN_PERIOD = 0.1  # s: how soon the spinning thread sees close()
-# Messages of one topic taken at most in one wake-up, so that the other topics get their turn. rclpy's executor
-# serves each ready subscription once a wake-up: a topic taken one message at a time fell behind under load
-# (the monitor's 10 Hz indications trailed by more than 30 s while 100 states a wake-up went through).
-TAKEN_PER_WAKE_UP = 100
 
 
 def stamp_seconds(stamp: Stamp) -> float:
@@ -49,7 +47,8 @@ class RigClient:
         from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
         from rosgraph_msgs.msg import Clock
 
-        from freefall_common.ros import LATCHED, take_waiting
+        from freefall_common.reader import Reader
+        from freefall_common.ros import LATCHED
         from freefall_interfaces.msg import (
             ExtensionReport,
             FaultCommand,
@@ -76,37 +75,37 @@ class RigClient:
         rclpy.init(context=self.context, domain_id=domain_id, signal_handler_options=rclpy.SignalHandlerOptions.NO)
         self.listener = listener  # the node that takes the commands (freefall_sim, or a stand-in)
         # no parameter services: nothing sets a client's parameters, and each service is one more entity that
-        # rclpy's executor waits on at every wake-up (one a tick for /clock)
+        # rclpy's executor waits on at every wake-up
         self.node = rclpy.create_node(name, namespace=namespace, context=self.context, start_parameter_services=False)
         node = self.node
         self._release = node.create_publisher(ReleaseCommand, names.CMD_RELEASE, 10)
         self._flight = node.create_publisher(FlightCondition, names.CMD_FLIGHT_CONDITION, 10)
         self._fault = node.create_publisher(FaultCommand, names.CMD_FAULT, 10)
         depth = 10_000  # keep everything a fast-mode run sends while the test thread looks elsewhere
-
-        def keep(msg_type: type, topic: str, store: list | deque, qos: object, arrivals: list | None = None) -> None:
-            """Subscribe ``store`` to ``topic``: each wake-up takes the messages waiting behind the first too."""
-
-            def callback(msg: object) -> None:
-                taken = [msg] + [more for more, _ in take_waiting(subscription, TAKEN_PER_WAKE_UP - 1)]
-                arrived = time.monotonic()
-                with self._lock:
-                    store.extend(taken)
-                    if arrivals is not None:
-                        arrivals.extend([arrived] * len(taken))
-
-            subscription = node.create_subscription(msg_type, topic, callback, qos)
-
-        keep(RigState, names.RIG_STATE, self.states, depth, self.state_arrivals)  # a fast sim sends 1000s a second
-        keep(DiagnosticArray, names.DIAGNOSTICS, self.diagnostics, depth)
         kept = QoSProfile(
             depth=depth, reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.TRANSIENT_LOCAL
         )
-        keep(GearIndication, names.INDICATION, self.indications, kept)
-        keep(LockEvent, names.LOCK_EVENTS, self.lock_events, depth)
-        keep(ExtensionReport, names.REPORT, self.reports, LATCHED)
-        keep(SimHeartbeat, names.HEARTBEAT, self.heartbeats, 10)
-        node.create_subscription(Clock, names.CLOCK, self._on_clock, 1)
+        # topic -> where its messages are kept (each wake-up of the reader takes every message waiting)
+        self._stores: dict[str, list | deque] = {
+            names.RIG_STATE: self.states,
+            names.DIAGNOSTICS: self.diagnostics,
+            names.INDICATION: self.indications,
+            names.LOCK_EVENTS: self.lock_events,
+            names.REPORT: self.reports,
+            names.HEARTBEAT: self.heartbeats,
+        }
+        self._reader = Reader(node, self._keep, name="freefall-client-reader")
+        for msg_type, topic, qos in (
+            (RigState, names.RIG_STATE, depth),
+            (DiagnosticArray, names.DIAGNOSTICS, depth),
+            (GearIndication, names.INDICATION, kept),
+            (LockEvent, names.LOCK_EVENTS, depth),
+            (ExtensionReport, names.REPORT, LATCHED),
+            (SimHeartbeat, names.HEARTBEAT, 10),
+            (Clock, names.CLOCK, 1),
+        ):
+            self._reader.subscribe(msg_type, topic, qos)
+        self._reader.start()
         self._executor = SingleThreadedExecutor(context=self.context)
         self._executor.add_node(node)
         # one service client per (type, service), kept: a new one must first be matched to the server (a few ms,
@@ -117,9 +116,18 @@ class RigClient:
         self._thread = threading.Thread(target=self._spin, name="freefall-client", daemon=True)
         self._thread.start()
 
-    def _on_clock(self, msg: object) -> None:
+    def _keep(self, batch: Batch) -> None:
+        """Keep what the reader took: every message of each topic, the newest /clock."""
+        arrived = time.monotonic()
         with self._lock:
-            self.clock_samples.append((time.monotonic(), stamp_seconds(msg.clock)))
+            for topic, taken in batch:
+                messages = [message for message, _ in taken]
+                if topic == names.CLOCK:
+                    self.clock_samples.append((arrived, stamp_seconds(messages[-1].clock)))
+                    continue
+                self._stores[topic].extend(messages)
+                if topic == names.RIG_STATE:
+                    self.state_arrivals.extend([arrived] * len(messages))
 
     def sim_clock(self) -> tuple[float, float] | None:
         """``(time.monotonic(), sim time)`` of the newest /clock received (None in realtime mode: no /clock)."""
@@ -141,6 +149,7 @@ class RigClient:
         """Poll ``predicate`` until true; TimeoutError naming ``what`` after ``timeout`` s of wall time."""
         deadline = time.monotonic() + timeout
         while not predicate():
+            self._reader.check()  # a reader that failed takes nothing more: say so, not time out
             if time.monotonic() > deadline:
                 raise TimeoutError(f"no {what} within {timeout:g} s")
             time.sleep(0.005)
@@ -309,7 +318,8 @@ class RigClient:
         return self.call(SetParameters, f"{node_name}/set_parameters", request).results
 
     def close(self) -> None:
-        """Stop the executor thread and shut the context down (idempotent)."""
+        """Stop the reader and executor threads and shut the context down (idempotent)."""
+        self._reader.stop()
         self._spinning.clear()
         if self._thread is not None:
             self._thread.join(timeout=5.0)
