@@ -6,6 +6,7 @@ import signal
 import subprocess
 import sys
 import textwrap
+import threading
 import time
 from pathlib import Path
 
@@ -40,6 +41,34 @@ def ping_until_pong(domain_id: int, timeout: float = 15.0) -> str:
         return got[0]
     finally:
         ctx.try_shutdown()
+
+
+def test_a_spin_with_a_wake_interval_runs_callbacks_no_closer_than_it(ros_domain):
+    """A 1 kHz timer stands for /clock in fast mode: spun freely it runs hundreds of times in 0.5 s; with a wake
+    interval, each spin (one callback) starts at least that long after the one before."""
+    from freefall_common.ros import spin_while
+
+    context = rclpy.Context()
+    rclpy.init(context=context, domain_id=ros_domain, signal_handler_options=rclpy.SignalHandlerOptions.NO)
+    try:
+        node = rclpy.create_node("spinner", context=context)
+        calls: list[float] = []
+        node.create_timer(0.001, lambda: calls.append(time.monotonic()))
+        executor = SingleThreadedExecutor(context=context)
+        executor.add_node(node)
+        counted = {}
+        for interval in (0.0, 0.01):
+            calls.clear()
+            running = threading.Event()
+            running.set()
+            threading.Timer(0.5, running.clear).start()
+            spin_while(executor, running, 0.05, interval)
+            counted[interval] = len(calls)
+        gaps = [b - a for a, b in zip(calls, calls[1:])]
+        assert min(gaps) >= 0.008  # 10 ms from one spin to the next, less the jitter of the callback's start
+        assert counted[0.01] <= 0.5 / 0.01 + 1 < 2 * 0.5 / 0.01 < counted[0.0], counted
+    finally:
+        context.try_shutdown()
 
 
 def test_leased_domains_are_exclusive_and_reusable():

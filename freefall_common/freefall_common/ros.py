@@ -9,6 +9,7 @@ import contextlib
 import math
 import signal
 import threading
+import time
 from collections.abc import Callable
 from difflib import get_close_matches
 
@@ -180,23 +181,38 @@ def take_waiting(subscription: Subscription, limit: int) -> list[tuple[object, d
     return taken
 
 
-def spin_while(executor: Executor, running: threading.Event, period: float = SIGNAL_POLL) -> None:
-    """Spin ``executor`` on this thread until ``running`` is cleared (seen within ``period`` s), then return; shut
-    the executor down only after that. Shut down from another thread in the middle of a callback, an executor
-    raises InvalidHandle in the spinning one (rclpy destroys its guard condition under it)."""
+def spin_while(
+    executor: Executor, running: threading.Event, period: float = SIGNAL_POLL, wake_interval: float = 0.0
+) -> None:
+    """Spin ``executor`` on this thread until ``running`` is cleared (seen within ``period`` s) or its context is
+    shut down, then return; shut the executor down only after that. Shut down from another thread in the middle
+    of a callback, an executor raises InvalidHandle in the spinning one (rclpy destroys its guard condition
+    under it).
+
+    ``wake_interval``: at least this long (s) from one spin (one callback) to the next; what comes meanwhile
+    waits (a depth-1 reader such as rclpy's /clock keeps its newest message), and a topic at a fast sim's tick
+    rate costs one wake-up an interval, not one a message (each rebuilds the executor's wait set in Python)."""
+    began = 0.0
     with contextlib.suppress(ExternalShutdownException):
         while running.is_set():
+            if wake_interval:
+                time.sleep(max(0.0, began + wake_interval - time.monotonic()))
+                began = time.monotonic()
             executor.spin_once(timeout_sec=period)
 
 
-def run_node(make_node: Callable[[], Node], label: str, args: list[str] | None = None) -> int:
-    """Init rclpy, build the node, spin until SIGINT/SIGTERM, tear down. 2 when the node refuses to start.
+def run_node(
+    make_node: Callable[[], Node], label: str, args: list[str] | None = None, wake_interval: float = 0.0
+) -> int:
+    """Init rclpy, build the node, spin until SIGINT/SIGTERM (``wake_interval`` as :func:`spin_while`), tear down.
+    2 when the node refuses to start.
 
     A signal only asks the spin to stop: the callback running when it arrives completes (rclpy's own handler
     would raise KeyboardInterrupt inside it, e.g. between publishing a message and recording it)."""
     rclpy.init(args=args, signal_handler_options=rclpy.SignalHandlerOptions.NO)
-    stop = threading.Event()
-    previous = {sig: signal.signal(sig, lambda *_: stop.set()) for sig in (signal.SIGINT, signal.SIGTERM)}
+    running = threading.Event()
+    running.set()
+    previous = {sig: signal.signal(sig, lambda *_: running.clear()) for sig in (signal.SIGINT, signal.SIGTERM)}
     try:
         try:
             node = make_node()
@@ -207,10 +223,7 @@ def run_node(make_node: Callable[[], Node], label: str, args: list[str] | None =
         executor = SingleThreadedExecutor()
         executor.add_node(node)
         try:
-            while not stop.is_set() and rclpy.ok():
-                executor.spin_once(timeout_sec=SIGNAL_POLL)
-        except ExternalShutdownException:
-            pass
+            spin_while(executor, running, SIGNAL_POLL, wake_interval)
         finally:
             executor.shutdown()
             node.destroy_node()

@@ -88,6 +88,10 @@ INFINITE_NS = 9_223_372_036_854_775_807  # rmw's infinite duration
 # Reader history per topic: a fast-mode sim outruns this Python node in bursts (and the machine may be busy);
 # a deep history absorbs them, so that every tick reaches the checks and the bag (a test counts them).
 SUBSCRIPTION_DEPTH = 10_000
+# The executor (timers, services, and rclpy's own /clock reader under sim time) wakes at most this often (s):
+# /clock comes once a tick, 1-3 kHz in fast mode, and each wake-up cost 0.1-0.2 ms of Python; its reader keeps
+# only the newest, and the timers (10 Hz) and services can wait this long.
+EXECUTOR_WAKE_INTERVAL = 0.005
 
 
 def qos_of(profile: QoSProfile) -> dict[str, Any]:
@@ -423,7 +427,7 @@ class MonitorNode(Node):
 
 def main(args: list[str] | None = None) -> int:
     """Console entry point (``ros2 run freefall_monitor monitor_node``, ``freefall node monitor``)."""
-    return run_node(MonitorNode, names.MONITOR_NODE, args)
+    return run_node(MonitorNode, names.MONITOR_NODE, args, EXECUTOR_WAKE_INTERVAL)
 
 
 if __name__ == "__main__":
