@@ -159,9 +159,10 @@ def test_bag_opens_with_an_independent_reader_and_holds_every_tick(nodes):
     assert counts[names.RIG_STATE] == span
     assert all(abs(b - a - TICK) < 1e-6 for a, b in zip(stamps, stamps[1:]))
     assert stamps[0] == pytest.approx(TICK)  # the sim waited for the monitor: the bag starts at the first tick
-    # /joint_states and /clock come with every state (the stop may cut the last tick's trio)
-    assert abs(counts[names.JOINT_STATES] - counts[names.RIG_STATE]) <= 1
-    assert abs(counts[names.CLOCK] - counts[names.RIG_STATE]) <= 1
+    # /joint_states and /clock come with every state, to the last tick: a stopping sim lets its readers take
+    # what it published (its writers send from a thread that trails a fast sim)
+    assert counts[names.JOINT_STATES] == counts[names.RIG_STATE]
+    assert counts[names.CLOCK] == counts[names.RIG_STATE]
     assert counts[names.LOCK_EVENTS] == 3 and counts[names.REPORT] == 1
 
 

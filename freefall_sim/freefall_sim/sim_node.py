@@ -34,6 +34,7 @@ from collections.abc import Callable
 from builtin_interfaces.msg import Time
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
 from rcl_interfaces.msg import FloatingPointRange, ParameterDescriptor, SetParametersResult
+from rclpy.duration import Duration
 from rclpy.exceptions import ParameterException
 from rclpy.node import Node
 from rclpy.parameter import Parameter
@@ -93,6 +94,10 @@ BURST_DEPTH = 2000
 MONITOR_PATIENCE = 1.0  # s of wall time
 FAST_MODE_WAIT = 1e-3  # s of wall time between looks at the monitor's progress
 HEARTBEAT_PERIOD = 0.1  # s of wall time
+# At a stop, how long the readers get to acknowledge what was published (s of wall time): rmw_fastrtps sends
+# from a thread of its own, which trails a fast sim, and a stop cut the unsent tail (up to ~1.8 s of sim time
+# of /clock, one test run in ten) off the monitor's bag.
+DELIVERY_TIMEOUT = 2.0
 MARKER_PERIOD_NS = round(1e9 / MARKER_RATE)  # ns of the rig's clock between gear markers
 REAL_TIME_FACTOR = ("real_time_factor", 1.0, 0.01, 100.0, "1")  # name, default, range, unit (changes at run time)
 
@@ -604,10 +609,16 @@ class SimNode(Node):
         self._heartbeat_pub.publish(msg)
 
     def destroy_node(self) -> None:
-        """Stop the stepping thread, then the node."""
+        """Stop the stepping thread, let the readers take what was published (within DELIVERY_TIMEOUT), then
+        destroy the node."""
         self._stop.set()
         if self._thread is not None:
             self._thread.join(timeout=5.0)
+        if self.context.ok():
+            deadline = time.monotonic() + DELIVERY_TIMEOUT
+            for publisher in self.publishers:
+                left = max(deadline - time.monotonic(), 0.0)
+                publisher.wait_for_all_acked(Duration(seconds=left))
         super().destroy_node()
 
 
