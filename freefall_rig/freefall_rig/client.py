@@ -274,9 +274,12 @@ class RigClient:
         return future.result()
 
     def reset(self) -> object:
-        """Call the sim's reset service; returns the Trigger response."""
+        """Call the sim's reset service, once the commands published before it are in the sim's queues (as
+        :meth:`step`): a release sent just before the reset is cleared by it, not applied after it. Returns the
+        Trigger response."""
         from std_srvs.srv import Trigger
 
+        self.wait_delivered()
         return self.call(Trigger, names.service_of(names.SIM_NODE, names.RESET), Trigger.Request())
 
     def hold(self, held: bool) -> object:
