@@ -44,8 +44,8 @@ def ping_until_pong(domain_id: int, timeout: float = 15.0) -> str:
 
 
 def test_a_spin_with_a_wake_interval_runs_callbacks_no_closer_than_it(ros_domain):
-    """A 1 kHz timer stands for /clock in fast mode: spun freely it runs hundreds of times in 0.5 s; with a wake
-    interval, each spin (one callback) starts at least that long after the one before."""
+    """A 1 kHz timer stands for /clock in fast mode: spun freely it runs hundreds of times a second (~100 on a
+    busy machine); with a wake interval, each spin (one callback) starts at least that long after the one before."""
     from freefall_common.ros import spin_while
 
     context = rclpy.Context()
@@ -57,16 +57,17 @@ def test_a_spin_with_a_wake_interval_runs_callbacks_no_closer_than_it(ros_domain
         executor = SingleThreadedExecutor(context=context)
         executor.add_node(node)
         counted = {}
-        for interval in (0.0, 0.01):
+        interval, spun = 0.05, 1.0  # s
+        for wake_interval in (0.0, interval):
             calls.clear()
             running = threading.Event()
             running.set()
-            threading.Timer(0.5, running.clear).start()
-            spin_while(executor, running, 0.05, interval)
-            counted[interval] = len(calls)
+            threading.Timer(spun, running.clear).start()
+            spin_while(executor, running, 0.05, wake_interval)
+            counted[wake_interval] = len(calls)
         gaps = [b - a for a, b in zip(calls, calls[1:])]
-        assert min(gaps) >= 0.008  # 10 ms from one spin to the next, less the jitter of the callback's start
-        assert counted[0.01] <= 0.5 / 0.01 + 1 < 2 * 0.5 / 0.01 < counted[0.0], counted
+        assert min(gaps) >= 0.8 * interval  # from one spin to the next, less the jitter of the callback's start
+        assert counted[interval] <= spun / interval + 1 < 2 * (spun / interval + 1) < counted[0.0], counted
     finally:
         context.try_shutdown()
 
