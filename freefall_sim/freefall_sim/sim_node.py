@@ -96,7 +96,7 @@ FAST_MODE_WAIT = 1e-3  # s of wall time between looks at the monitor's progress
 HEARTBEAT_PERIOD = 0.1  # s of wall time
 # At a stop, how long the readers get to acknowledge what was published (s of wall time): rmw_fastrtps sends
 # from a thread of its own, which trails a fast sim, and a stop cut the unsent tail (up to ~1.8 s of sim time
-# of /clock, one test run in ten) off the monitor's bag.
+# of /clock, in 2 of 28 test runs two at a time) off the monitor's bag.
 DELIVERY_TIMEOUT = 2.0
 MARKER_PERIOD_NS = round(1e9 / MARKER_RATE)  # ns of the rig's clock between gear markers
 REAL_TIME_FACTOR = ("real_time_factor", 1.0, 0.01, 100.0, "1")  # name, default, range, unit (changes at run time)
