@@ -18,27 +18,20 @@ from freefall_common.reader import Batch, Reader
 Handler = Callable[[str, bytes, int], None]  # (topic, CDR bytes, source timestamp in ns)
 
 
-class Intake:
+class Intake(Reader):
     """Raw subscriptions to ``topics`` of ``node``, served by a thread that calls ``handle(topic, data,
     sent_ns)`` for each message, in the order sent (each topic's own order kept), while holding ``lock``."""
 
     def __init__(
         self, node: Node, topics: Sequence[tuple[str, type]], depth: int, handle: Handler, lock: threading.RLock
     ) -> None:
-        self._handle, self._lock = handle, lock
-        self._reader = Reader(node, self._hand_over, name="freefall-intake")
+        super().__init__(node, self._hand_over, name="freefall-intake")
+        self._message_handler, self._lock = handle, lock
         for topic, msg_class in topics:
-            self._reader.subscribe(msg_class, topic, depth, raw=True)
-        self.start, self.stop = self._reader.start, self._reader.stop
-        self.unmatched, self.check = self._reader.unmatched, self._reader.check
-
-    @property
-    def failure(self) -> Exception | None:
-        """What ended the intake's thread (None while it runs)."""
-        return self._reader.failure
+            self.subscribe(msg_class, topic, depth, raw=True)
 
     def _hand_over(self, batch: Batch) -> None:
         waiting = [[(info["source_timestamp"], topic, data) for data, info in taken] for topic, taken in batch]
         with self._lock:
             for sent_ns, topic, data in heapq.merge(*waiting, key=lambda message: message[0]):
-                self._handle(topic, data, sent_ns)  # type: ignore[arg-type]  # raw subscriptions give bytes
+                self._message_handler(topic, data, sent_ns)  # type: ignore[arg-type]  # raw subscriptions give bytes
