@@ -166,6 +166,17 @@ def test_bag_opens_with_an_independent_reader_and_holds_every_tick(nodes):
     assert counts[names.LOCK_EVENTS] == 3 and counts[names.REPORT] == 1
 
 
+def test_both_nodes_stop_cleanly_on_sigint_after_an_extension(nodes):
+    """A node's shutdown is part of its run: exit status 0 and no traceback, after it has ticked, judged and
+    recorded (a sim whose own attribute hid rclpy's timer list raised at every stop)."""
+    sim, monitor, client, _ = nodes("fast")
+    client.release()
+    client.wait_for(lambda: client.reports, 60, "the monitor's report")
+    for process in (sim, monitor):
+        assert process.stop() == 0, process.log_text()[-2000:]
+        assert "Traceback" not in process.log_text()
+
+
 def test_limits_a_gear_cannot_meet_fail_with_the_reason(nodes):
     _, _, client, _ = nodes(
         "fast", monitor_params={"lock_energy_max": "[100.0, 100.0, 5.0]", "max_extension_time": "[5.0, 15.0, 15.0]"}

@@ -187,7 +187,7 @@ class SimNode(Node):
         self.add_on_set_parameters_callback(self._on_set_parameters)
         # The executor's timers publish them only while no stepping thread runs (lockstep, after a failure): a
         # stepping thread publishes them itself between ticks (see _publish_due).
-        self._timers = (
+        self._own_timers = (
             self.create_timer(DIAGNOSTICS_PERIOD, self._publish_diagnostics),
             self.create_timer(HEARTBEAT_PERIOD, self._publish_heartbeat),
         )
@@ -379,7 +379,7 @@ class SimNode(Node):
             self._thread.start()
 
     def _run(self) -> None:
-        for timer in self._timers:
+        for timer in self._own_timers:
             timer.cancel()
         try:
             if self.mode == names.REALTIME:
@@ -392,7 +392,7 @@ class SimNode(Node):
         finally:
             # the stepping failed (not a stop, not a shutdown): the executor's timers take over until a reset
             if not self._stop.is_set() and self.context.ok():
-                for timer in self._timers:
+                for timer in self._own_timers:
                     timer.reset()
 
     def _publish_due(self) -> None:
