@@ -140,6 +140,24 @@ def lights(driver) -> list[str]:
     return [e.get_attribute("data-state") for e in driver.find_elements("css selector", "#lights .light")]
 
 
+# Every set of lights the page shows, in order, noted by the page itself: all three red lasts ~1.7 s of wall time
+# (REAL_TIME_FACTOR 4), and a busy machine's WebDriver polls (several round trips each) can miss it.
+NOTE_LIGHTS = """
+window.seenLights = [];
+const lights = document.getElementById("lights");
+const note = () => {
+  const now = Array.from(lights.querySelectorAll(".light"), (e) => e.dataset.state).join(",");
+  if (window.seenLights[window.seenLights.length - 1] !== now) window.seenLights.push(now);
+};
+new MutationObserver(note).observe(lights, { attributes: true, subtree: true, attributeFilter: ["data-state"] });
+note();
+"""
+
+
+def seen_lights(driver) -> list[str]:
+    return driver.execute_script("return window.seenLights")
+
+
 def wait(driver, condition, what: str, timeout: float = 20.0):
     from selenium.webdriver.support.ui import WebDriverWait
 
@@ -154,9 +172,12 @@ def test_an_operator_extends_the_gear_and_injects_a_fault_in_a_browser(console, 
     wait(browser, lambda d: lights(d) == ["OFF", "OFF", "OFF"], "three gear lights, up and locked")
     wait(browser, lambda d: d.find_element("id", "pull-all").is_enabled(), "the handle, once the sim listens")
 
+    browser.execute_script(NOTE_LIGHTS)
     browser.find_element("id", "pull-all").click()
-    wait(browser, lambda d: lights(d) == ["RED", "RED", "RED"], "all gears in transit (red)")
+    wait(browser, lambda d: "RED,RED,RED" in seen_lights(d), "all gears in transit (red)")
     wait(browser, lambda d: lights(d) == ["GREEN", "GREEN", "GREEN"], "all gears down and locked (green)")
+    shown = seen_lights(browser)
+    assert shown.index("RED,RED,RED") < shown.index("GREEN,GREEN,GREEN"), shown  # red first, then green
     wait(browser, lambda d: d.find_element("id", "verdict").text == "PASS", "the monitor's PASS")
     assert len(browser.find_elements("css selector", "#events tbody tr")) == 3
     browser.execute_script("window.scrollTo(0, 0)")
