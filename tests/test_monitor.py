@@ -327,9 +327,10 @@ def test_a_monitor_restarted_mid_extension_still_judges_it(nodes, node_process, 
 
 
 def test_a_lockstep_sim_waiting_for_its_step_is_alive(nodes):
-    _, _, client, _ = nodes("lockstep", monitor_params={"stale_timeout": 0.5})
+    # the default 1 s: 0.5 s was once exceeded by the heartbeats' own gap on a machine running three test workers
+    _, _, client, _ = nodes("lockstep", monitor_params={"stale_timeout": 1.0})
     mark = len(client.indications), len(client.diagnostics)
-    time.sleep(3.0)  # three stale timeouts without a step
+    time.sleep(3.5)  # three stale timeouts and more without a step
     assert client.indications[mark[0] :], "the monitor goes on indicating"
     assert not any("GEAR DATA STALE" in i.messages for i in client.indications[mark[0] :])
     watchdogs = [s for d in client.diagnostics[mark[1] :] for s in d.status if s.name.endswith("watchdog")]
