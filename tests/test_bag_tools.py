@@ -169,6 +169,8 @@ def test_play_loops_until_stopped_and_starts_where_asked(recording):
 
 def test_play_with_clock_publishes_the_recordings_time(recording, ros_domain):
     bag, _ = recording
+    info = bag_info(bag)
+    end = info["start"] + info["duration"]
     stamps: list[float] = []
     with RigClient(ros_domain) as client:
         from rosgraph_msgs.msg import Clock
@@ -178,12 +180,11 @@ def test_play_with_clock_publishes_the_recordings_time(recording, ros_domain):
         )
         result = freefall("bag", "play", str(bag), "--rate", "4", "--clock", "--topics", names.RIG_STATE, timeout=60)
         assert result.returncode == 0, result.stderr
-        client.wait_for(lambda: len(stamps) > 100, 10, "clock messages")
-        time.sleep(0.5)
-    info = bag_info(bag)
+        # the player has sent them all; this executor may still be taking them (one a wake-up, on a busy machine)
+        client.wait_for(lambda: stamps and stamps[-1] >= end - 0.02, 30, "the recording's last clock")
     assert all(b >= a for a, b in zip(stamps, stamps[1:]))  # the clock never goes back
     assert stamps[0] == pytest.approx(info["start"], abs=0.1)  # from the recording's start ...
-    assert stamps[-1] == pytest.approx(info["start"] + info["duration"], abs=0.02)  # ... to its end
+    assert stamps[-1] == pytest.approx(end, abs=0.02)  # ... to its end
     assert len(stamps) >= 0.9 * info["duration"] / 0.01  # at 100 Hz of recorded time
 
 
