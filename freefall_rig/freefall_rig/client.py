@@ -2,7 +2,7 @@
 
 :class:`RigClient` runs its own rclpy context on a given domain, keeps every ``RigState`` (and diagnostics,
 indications, lock events, reports) it receives, taken by a reader thread off rclpy's executor (a fast sim sends
-states at 1-3 kHz), and publishes commands; an executor thread serves its service calls. A command
+states and ``/clock`` at 1-3 kHz), and publishes commands; an executor thread serves its service calls. A command
 can carry a stamp (``at=``, seconds of sim time in fast/lockstep mode) so that the sim node applies it exactly at
 that time, whatever the wall-clock timing of the publisher.
 """
@@ -45,6 +45,7 @@ class RigClient:
         from diagnostic_msgs.msg import DiagnosticArray
         from rclpy.executors import SingleThreadedExecutor
         from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
+        from rosgraph_msgs.msg import Clock
 
         from freefall_common.reader import Reader
         from freefall_common.ros import LATCHED
@@ -67,6 +68,9 @@ class RigClient:
         self.lock_events: list = []
         self.reports: list = []
         self.heartbeats: deque = deque(maxlen=100)  # the sim's newest SimHeartbeat messages
+        # (time.monotonic(), sim time) of the newest /clock samples: unlike the states, which are all kept and
+        # may queue behind a busy test thread, a depth-1 /clock reader yields the sim's time of nearly now
+        self.clock_samples: deque[tuple[float, float]] = deque(maxlen=1)
         self.context = rclpy.Context()
         rclpy.init(context=self.context, domain_id=domain_id, signal_handler_options=rclpy.SignalHandlerOptions.NO)
         self.listener = listener  # the node that takes the commands (freefall_sim, or a stand-in)
@@ -98,6 +102,7 @@ class RigClient:
             (LockEvent, names.LOCK_EVENTS, depth),
             (ExtensionReport, names.REPORT, LATCHED),
             (SimHeartbeat, names.HEARTBEAT, 10),
+            (Clock, names.CLOCK, 1),
         ):
             self._reader.subscribe(msg_type, topic, qos)
         self._reader.start()
@@ -112,14 +117,22 @@ class RigClient:
         self._thread.start()
 
     def _keep(self, batch: Batch) -> None:
-        """Keep every message the reader took."""
+        """Keep what the reader took: every message of each topic, the newest /clock."""
         arrived = time.monotonic()
         with self._lock:
             for topic, taken in batch:
                 messages = [message for message, _ in taken]
+                if topic == names.CLOCK:
+                    self.clock_samples.append((arrived, stamp_seconds(messages[-1].clock)))
+                    continue
                 self._stores[topic].extend(messages)
                 if topic == names.RIG_STATE:
                     self.state_arrivals.extend([arrived] * len(messages))
+
+    def sim_clock(self) -> tuple[float, float] | None:
+        """``(time.monotonic(), sim time)`` of the newest /clock received (None in realtime mode: no /clock)."""
+        with self._lock:
+            return self.clock_samples[-1] if self.clock_samples else None
 
     def _spin(self) -> None:
         from freefall_common.ros import spin_while
