@@ -60,7 +60,7 @@ class Reader:
         self._running = threading.Event()
         self._thread = threading.Thread(target=self._run, name=name, daemon=True)
 
-    def subscribe(self, msg_class: type, topic: str, qos: QoSProfile | int, raw: bool = False) -> Subscription:
+    def subscribe(self, msg_class: type, topic: str, qos: QoSProfile | int, raw: bool = False) -> None:
         """Subscribe to ``topic`` (before :meth:`start`); ``raw``: hand over CDR bytes, not messages."""
         subscription = self._node.create_subscription(
             msg_class,
@@ -72,7 +72,6 @@ class Reader:
             event_callbacks=SubscriptionEventCallbacks(use_default_callbacks=False),
         )
         self._subscriptions.append((topic, subscription))
-        return subscription
 
     def start(self) -> None:
         """Start taking messages."""

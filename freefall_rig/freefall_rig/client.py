@@ -85,26 +85,22 @@ class RigClient:
         kept = QoSProfile(
             depth=depth, reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.TRANSIENT_LOCAL
         )
-        # topic -> where its messages are kept (each wake-up of the reader takes every message waiting)
-        self._stores: dict[str, list | deque] = {
-            names.RIG_STATE: self.states,
-            names.DIAGNOSTICS: self.diagnostics,
-            names.INDICATION: self.indications,
-            names.LOCK_EVENTS: self.lock_events,
-            names.REPORT: self.reports,
-            names.HEARTBEAT: self.heartbeats,
-        }
+        # topic -> where its messages are kept (the reader takes up to TAKE_LIMIT of each topic a wake-up: on a busy
+        # machine the kept states can trail the sim, the depth-1 /clock does not)
+        self._stores: dict[str, list | deque] = {}
         self._reader = Reader(node, self._keep, name="freefall-client-reader")
-        for msg_type, topic, qos in (
-            (RigState, names.RIG_STATE, depth),
-            (DiagnosticArray, names.DIAGNOSTICS, depth),
-            (GearIndication, names.INDICATION, kept),
-            (LockEvent, names.LOCK_EVENTS, depth),
-            (ExtensionReport, names.REPORT, LATCHED),
-            (SimHeartbeat, names.HEARTBEAT, 10),
-            (Clock, names.CLOCK, 1),
+        for msg_type, topic, qos, store in (
+            (RigState, names.RIG_STATE, depth, self.states),
+            (DiagnosticArray, names.DIAGNOSTICS, depth, self.diagnostics),
+            (GearIndication, names.INDICATION, kept, self.indications),
+            (LockEvent, names.LOCK_EVENTS, depth, self.lock_events),
+            (ExtensionReport, names.REPORT, LATCHED, self.reports),
+            (SimHeartbeat, names.HEARTBEAT, 10, self.heartbeats),
+            (Clock, names.CLOCK, 1, None),
         ):
             self._reader.subscribe(msg_type, topic, qos)
+            if store is not None:
+                self._stores[topic] = store
         self._reader.start()
         self._executor = SingleThreadedExecutor(context=self.context)
         self._executor.add_node(node)
