@@ -130,15 +130,25 @@ def test_realtime_mode_tracks_the_wall_clock(start_sim):
 @pytest.mark.parametrize("mode", ["realtime", "fast"])
 def test_heartbeat_and_diagnostics_keep_their_rates_while_ticking_and_held(start_sim, mode):
     """A stepping thread publishes them between its ticks and while held (the executor's timers only when no
-    thread steps): 10 Hz and 1 Hz of wall time in each state."""
+    thread steps): 10 Hz and 1 Hz of wall time in each state, counted by when the sim published them (a busy
+    client takes them late, a fast sim's thousands of states a second first)."""
     from freefall_interfaces.msg import SimHeartbeat
 
     _, client = start_sim(mode)
 
     def over(seconds: float) -> tuple[list, int]:
-        seen, arrays = {id(b) for b in client.heartbeats}, len(client.diagnostics)  # heartbeats: a bounded deque
+        began = time.time()
         time.sleep(seconds)
-        return [b for b in client.heartbeats if id(b) not in seen], len(client.diagnostics) - arrays
+        ended = time.time()
+        client.wait_for(
+            lambda: client.heartbeats_published[-1] >= ended and client.diagnostics_published[-1] >= ended,
+            10,
+            "a heartbeat and diagnostics published after the window",
+        )
+        with client._lock:
+            beats = [b for b, t in zip(client.heartbeats, client.heartbeats_published) if began <= t < ended]
+            arrays = sum(began <= t < ended for t in client.diagnostics_published)
+        return beats, arrays
 
     ticking, diagnostics = over(2.0)
     assert 12 <= len(ticking) <= 28 and all(b.activity == SimHeartbeat.TICKING for b in ticking)

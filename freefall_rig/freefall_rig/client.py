@@ -28,6 +28,9 @@ if TYPE_CHECKING:
 DEFAULT_TIMEOUT = 30.0  # s of wall time
 COMMAND_MATCH_TIMEOUT = 10.0  # s of wall time a command waits for the sim to be matched to its publisher
 SPIN_PERIOD = 0.1  # s: how soon the spinning thread sees close()
+# The sim's newest heartbeats kept (10 s of them). Their reader is as deep: 10 deep, a client whose reader fell
+# more than 1 s behind taking a fast sim's states (seen on a loaded machine) would lose the older ones.
+HEARTBEATS_KEPT = 100
 
 
 def stamp_seconds(stamp: Stamp) -> float:
@@ -67,7 +70,11 @@ class RigClient:
         self.indications: list = []
         self.lock_events: list = []
         self.reports: list = []
-        self.heartbeats: deque = deque(maxlen=100)  # the sim's newest SimHeartbeat messages
+        self.heartbeats: deque = deque(maxlen=HEARTBEATS_KEPT)  # the sim's newest SimHeartbeat messages
+        # wall-clock time (time.time() s) at which each of the diagnostics and heartbeats kept was published (its
+        # DDS source timestamp): their rates as the sim kept them, however late a busy client took them
+        self.diagnostics_published: list[float] = []
+        self.heartbeats_published: deque[float] = deque(maxlen=HEARTBEATS_KEPT)
         # (time.monotonic(), sim time) of the newest /clock samples: unlike the states, which are all kept and
         # may queue behind a busy test thread, a depth-1 /clock reader yields the sim's time of nearly now
         self.clock_samples: deque[tuple[float, float]] = deque(maxlen=1)
@@ -88,6 +95,10 @@ class RigClient:
         # topic -> where its messages are kept (the reader takes up to TAKE_LIMIT of each topic a wake-up: on a busy
         # machine the kept states can trail the sim, the depth-1 /clock does not)
         self._stores: dict[str, list | deque] = {}
+        self._publication_times = {
+            names.DIAGNOSTICS: self.diagnostics_published,
+            names.HEARTBEAT: self.heartbeats_published,
+        }
         self._reader = Reader(node, self._keep, name="freefall-client-reader")
         for msg_type, topic, qos, store in (
             (RigState, names.RIG_STATE, depth, self.states),
@@ -95,7 +106,7 @@ class RigClient:
             (GearIndication, names.INDICATION, kept, self.indications),
             (LockEvent, names.LOCK_EVENTS, depth, self.lock_events),
             (ExtensionReport, names.REPORT, LATCHED, self.reports),
-            (SimHeartbeat, names.HEARTBEAT, 10, self.heartbeats),
+            (SimHeartbeat, names.HEARTBEAT, HEARTBEATS_KEPT, self.heartbeats),
             (Clock, names.CLOCK, 1, None),
         ):
             self._reader.subscribe(msg_type, topic, qos)
@@ -124,6 +135,8 @@ class RigClient:
                 self._stores[topic].extend(messages)
                 if topic == names.RIG_STATE:
                     self.state_arrivals.extend([arrived] * len(messages))
+                elif topic in self._publication_times:
+                    self._publication_times[topic].extend(info["source_timestamp"] * 1e-9 for _, info in taken)
 
     def sim_clock(self) -> tuple[float, float] | None:
         """``(time.monotonic(), sim time)`` of the newest /clock received (None in realtime mode: no /clock)."""
