@@ -71,17 +71,42 @@ class Peers:
                 executor.spin_once(timeout_sec=0.01)
         return True
 
+    def entities(self) -> set:
+        """Every publisher, subscription, service and client of both nodes."""
+        return {e for n in self.nodes for e in (*n.publishers, *n.subscriptions, *n.services, *n.clients)}
+
+    def destroy_since(self, before: set) -> None:
+        """Destroy what the nodes have made since ``before`` (:meth:`entities`): a test's endpoints and
+        services end with it, not answer the next test's calls in a repeated run."""
+        for node in self.nodes:
+            for made, destroy in (
+                (node.publishers, node.destroy_publisher),
+                (node.subscriptions, node.destroy_subscription),
+                (node.services, node.destroy_service),
+                (node.clients, node.destroy_client),
+            ):
+                for entity in [e for e in made if e not in before]:
+                    destroy(entity)
+
     def close(self) -> None:
         for ctx in self.contexts:
             ctx.try_shutdown()
 
 
 @pytest.fixture(scope="module")
-def peers() -> Iterator[Peers]:
+def shared_peers() -> Iterator[Peers]:
     with lease_domain() as lease:
         pair = Peers(lease.domain_id)
         yield pair
         pair.close()
+
+
+@pytest.fixture
+def peers(shared_peers: Peers) -> Iterator[Peers]:
+    """The module's two peers, with what a test makes on them destroyed after it."""
+    before = shared_peers.entities()
+    yield shared_peers
+    shared_peers.destroy_since(before)
 
 
 @pytest.mark.parametrize("name", MESSAGES)
