@@ -11,6 +11,9 @@
   <exec_depend>builtin_interfaces</exec_depend>
   <exec_depend>rcl_interfaces</exec_depend>
   <exec_depend>python3-yaml</exec_depend>
+  <!-- freefall_common.typestore: the rig's types for rosbags, from freefall_interfaces' installed files -->
+  <exec_depend>ament_index_python</exec_depend>
+  <exec_depend>python3-rosbags-pip</exec_depend>
 
   <test_depend>python3-pytest</test_depend>
 

@@ -16,7 +16,7 @@ from rosbags.rosbag2 import Reader, StoragePlugin, Writer
 
 import freefall_interfaces.msg as ffmsg
 import freefall_interfaces.srv as ffsrv
-from freefall_monitor.bag import interface_definitions, rig_typestore
+from freefall_common.typestore import interface_definitions, rig_typestore
 from freefall_rig.launching import lease_domain
 
 MESSAGES = [

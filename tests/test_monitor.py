@@ -259,7 +259,7 @@ def test_sigkill_mid_recording_loses_at_most_the_last_second(nodes):
     assert "recovered" in result.stdout
     with Reader(bag) as reader:
         connection = [c for c in reader.connections if c.topic == names.absolute(names.RIG_STATE)]
-        from freefall_monitor.bag import rig_typestore
+        from freefall_common.typestore import rig_typestore
 
         store = rig_typestore()
         recorded = {

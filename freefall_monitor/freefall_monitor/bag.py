@@ -7,7 +7,7 @@ each channel carries the publishers' ``offered_qos_profiles`` and its ``topic_ty
 ``ros2 bag``, Foxglove, PlotJuggler and rosbags open it as they open a bag of ``ros2 bag record``.
 
 The rig's custom types come from the installed ``freefall_interfaces`` ``.msg`` files (the one definition of
-them), registered on top of the stock ROS 2 Jazzy typestore of rosbags.
+them), registered on top of the stock ROS 2 Jazzy typestore of rosbags (:mod:`freefall_common.typestore`).
 """
 
 from __future__ import annotations
@@ -18,49 +18,14 @@ from pathlib import Path
 from typing import Any, Literal
 
 import yaml
-from rosbags.typesys import Stores, get_types_from_msg, get_typestore
-from rosbags.typesys.store import Typestore
 
-INTERFACES_PACKAGE = "freefall_interfaces"
+from freefall_common.typestore import rig_typestore
+
 BAG_VERSION: Literal[9] = 9  # rosbag2's metadata version in ROS 2 Jazzy
 ROS_DISTRO = "jazzy"
 METADATA = "metadata.yaml"
 EXTENSIONS = {"mcap": ".mcap", "sqlite3": ".db3"}
 INFINITE = {"sec": 9223372036, "nsec": 854775807}  # rosbag2's spelling of an infinite QoS duration
-
-
-def interfaces_share_dir() -> Path:
-    """Share directory of the installed ``freefall_interfaces`` (holds ``msg/*.msg`` and ``srv/*.srv``)."""
-    from ament_index_python.packages import get_package_share_directory
-
-    return Path(get_package_share_directory(INTERFACES_PACKAGE))
-
-
-def interface_definitions() -> dict[str, str]:
-    """Message definitions by ROS type name, from the installed files.
-
-    Services give two entries, ``<pkg>/srv/<Name>_Request`` and ``..._Response`` (the halves of the .srv).
-    """
-    share = interfaces_share_dir()
-    definitions = {f"{INTERFACES_PACKAGE}/msg/{f.stem}": f.read_text() for f in sorted(share.glob("msg/*.msg"))}
-    for srv_file in sorted(share.glob("srv/*.srv")):
-        request, response = srv_file.read_text().split("\n---\n")
-        definitions[f"{INTERFACES_PACKAGE}/srv/{srv_file.stem}_Request"] = request
-        definitions[f"{INTERFACES_PACKAGE}/srv/{srv_file.stem}_Response"] = response
-    return definitions
-
-
-@functools.lru_cache(maxsize=1)
-def rig_typestore() -> Typestore:
-    """ROS 2 Jazzy typestore with every ``freefall_interfaces`` message and service half registered."""
-    store = get_typestore(Stores.ROS2_JAZZY)
-    types: dict = {}
-    for name, text in interface_definitions().items():
-        for parsed_name, definition in get_types_from_msg(text, name).items():
-            # rosbags files a non-msg name under .../srv/msg/...; keep the ROS name.
-            types[parsed_name.replace("/srv/msg/", "/srv/")] = definition
-    store.register(types)  # all at once: RigState depends on GearState, HydraulicState, ...
-    return store
 
 
 @functools.cache

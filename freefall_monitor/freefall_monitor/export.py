@@ -16,7 +16,7 @@ from typing import Any
 
 import numpy as np
 
-from freefall_monitor.bag import interface_definitions
+from freefall_common.typestore import interface_definitions
 from freefall_monitor.reading import Scan, read_messages
 
 # Units of the standard messages' fields as the rig fills them (SI; the contract's).

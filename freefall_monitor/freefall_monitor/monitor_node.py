@@ -51,6 +51,7 @@ from freefall_common.ros import (
     time_msg,
 )
 from freefall_common.stamps import nanoseconds
+from freefall_common.typestore import rig_typestore
 from freefall_interfaces.msg import (
     ExtensionReport,
     FaultCommand,
@@ -62,7 +63,7 @@ from freefall_interfaces.msg import (
     SimHeartbeat,
 )
 from freefall_interfaces.srv import Record
-from freefall_monitor.bag import qos_profile, rig_typestore
+from freefall_monitor.bag import qos_profile
 from freefall_monitor.checks import LIMITS_STATUS, GearVerdict, Report, State, limits_status_values
 from freefall_monitor.intake import Intake
 from freefall_monitor.monitor import Monitor, Watchdog

@@ -23,7 +23,8 @@ from mcap.records import Channel, Chunk, ChunkIndex, Message, MessageIndex, Sche
 from mcap.stream_reader import StreamReader, breakup_chunk
 from rosbags.rosbag2 import Reader
 
-from freefall_monitor.bag import EXTENSIONS, METADATA, rig_typestore
+from freefall_common.typestore import rig_typestore
+from freefall_monitor.bag import EXTENSIONS, METADATA
 
 __all__ = ["Damage", "RecordingError", "Scan", "bag_info", "messages", "read_messages", "recording_files"]
 

@@ -22,6 +22,7 @@ from rosbags.rosbag2 import StoragePlugin
 from rosbags.rosbag2 import Writer as RosbagsWriter
 from rosbags.rosbag2.metadata import parse_qos
 
+from freefall_common.typestore import rig_typestore
 from freefall_monitor.bag import (
     BAG_VERSION,
     EXTENSIONS,
@@ -29,7 +30,6 @@ from freefall_monitor.bag import (
     TopicRecord,
     message_definition,
     qos_yaml,
-    rig_typestore,
     type_hash,
     write_metadata,
 )

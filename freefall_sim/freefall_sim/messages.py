@@ -2,8 +2,11 @@
 
 from __future__ import annotations
 
+import functools
 import math
+from typing import Any
 
+import numpy as np
 from builtin_interfaces.msg import Time
 from diagnostic_msgs.msg import DiagnosticStatus, KeyValue
 from geometry_msgs.msg import Point
@@ -11,11 +14,10 @@ from sensor_msgs.msg import JointState
 from std_msgs.msg import ColorRGBA, Header
 from visualization_msgs.msg import Marker, MarkerArray
 
-from freefall_common.flight import FIELD_NAMES, FlightCondition
+from freefall_common.flight import FIELD_NAMES
 from freefall_common.gears import GEAR_IDS, GEARS, Gear, Phase, Swing
 from freefall_common.names import SIM_NODE
-from freefall_interfaces.msg import ActuatorHydraulics, GearState, HydraulicState, RigState
-from freefall_interfaces.msg import FlightCondition as FlightConditionMsg
+from freefall_common.typestore import rig_typestore
 from freefall_sim.model import GearOutputs
 from freefall_sim.rig_core import RigCore
 
@@ -33,52 +35,60 @@ PHASE_COLOURS = {
 ACTUATOR_COLOUR = ColorRGBA(r=0.95, g=0.75, b=0.1, a=1.0)
 
 
-def flight_condition_msg(flight: FlightCondition, stamp: Time) -> FlightConditionMsg:
-    """A flight condition as its message."""
-    msg = FlightConditionMsg(**{name: getattr(flight, name) for name in FIELD_NAMES})
-    msg.header.stamp = stamp
-    return msg
+RIG_STATE_TYPE = "freefall_interfaces/msg/RigState"
 
 
-def rig_state_msg(
+@functools.cache
+def _types() -> Any:
+    """The rosbags message classes of the rig's typestore (``freefall_common.typestore``), by ROS type name."""
+    return rig_typestore().types
+
+
+def rig_state(
     core: RigCore, outputs: list[GearOutputs], stamp: Time, session_id: str, release_stamps: dict[str, Time]
-) -> RigState:
+) -> Any:
     """The whole rig now: every gear (when released, the stamp of the release in ``release_stamps``, its peaks
     and, once locked, its solver-located lock), the hydraulics, the flight condition, the faults in force and
-    which run of the sim this is."""
+    which run of the sim this is; a rosbags RigState, which :func:`encode_state` turns into the CDR bytes the
+    sim publishes.
+
+    rosbags' classes and encoder, not rclpy's: a RigState built and published through rclpy's generated classes
+    cost ~66 us a tick (their constructors and the field-by-field conversion to C), this ~23 us."""
+    types = _types()
+    ros_time, gear_state = types["builtin_interfaces/msg/Time"], types["freefall_interfaces/msg/GearState"]
+    actuator_hydraulics = types["freefall_interfaces/msg/ActuatorHydraulics"]
+    now = ros_time(sec=stamp.sec, nanosec=stamp.nanosec)
+    never = ros_time(sec=0, nanosec=0)
     system = core.simulation.system
     fluid = system.fluid
-    state = RigState()
-    state.header.stamp = stamp
-    state.header.frame_id = FRAME
-    state.session_id, state.reset_count = session_id, core.resets
-    histories = core.simulation.histories
-    state.gears = [
-        GearState(
-            gear_id=g,
-            phase=int(o.phase),
-            angle=o.angle,
-            angular_velocity=o.angular_velocity,
-            kinetic_energy=o.kinetic_energy,
-            uplock_sensor=o.uplock_sensor,
-            downlock_sensor=o.downlock_sensor,
-            actuator_stroke=o.actuator_stroke,
-            actuator_force=o.actuator_force,
-            extension_time=h.lock.extension_time if h.lock else 0.0,
-            kinetic_energy_at_lock=h.lock.kinetic_energy_at_lock if h.lock else 0.0,
-            release_time=release_stamps.get(g, Time()),
-            peak_angular_velocity=h.peak_angular_velocity,
-            peak_pressure=h.peak_pressure,
+    gears = []
+    for g, o, h in zip(GEAR_IDS, outputs, core.simulation.histories):
+        released = release_stamps.get(g)
+        gears.append(
+            gear_state(
+                gear_id=g,
+                phase=int(o.phase),
+                angle=o.angle,
+                angular_velocity=o.angular_velocity,
+                kinetic_energy=o.kinetic_energy,
+                uplock_sensor=o.uplock_sensor,
+                downlock_sensor=o.downlock_sensor,
+                actuator_stroke=o.actuator_stroke,
+                actuator_force=o.actuator_force,
+                extension_time=h.lock.extension_time if h.lock else 0.0,
+                kinetic_energy_at_lock=h.lock.kinetic_energy_at_lock if h.lock else 0.0,
+                release_time=never if released is None else ros_time(sec=released.sec, nanosec=released.nanosec),
+                peak_angular_velocity=h.peak_angular_velocity,
+                peak_pressure=h.peak_pressure,
+            )
         )
-        for g, o, h in zip(GEAR_IDS, outputs, histories)
-    ]
-    state.hydraulics = HydraulicState(
+    hydraulics = types["freefall_interfaces/msg/HydraulicState"](
         reservoir_pressure=system.reservoir_pressure,
         fluid_temperature=fluid.temperature,
         fluid_density=fluid.density,
         fluid_viscosity=fluid.dynamic_viscosity,
         actuators=[
-            ActuatorHydraulics(
+            actuator_hydraulics(
                 gear_id=g,
                 extend_chamber_pressure=o.extend_chamber_pressure,
                 retract_chamber_pressure=o.retract_chamber_pressure,
@@ -89,20 +99,36 @@ def rig_state_msg(
             for g, o in zip(GEAR_IDS, outputs)
         ],
     )
-    state.flight_condition = flight_condition_msg(core.flight, stamp)
-    state.active_faults = core.active_faults()
-    return state
+    header = types["std_msgs/msg/Header"]
+    flight = types["freefall_interfaces/msg/FlightCondition"](
+        header=header(stamp=now, frame_id=""), **{name: getattr(core.flight, name) for name in FIELD_NAMES}
+    )
+    return types[RIG_STATE_TYPE](
+        header=header(stamp=now, frame_id=FRAME),
+        gears=gears,
+        hydraulics=hydraulics,
+        flight_condition=flight,
+        active_faults=np.array(core.active_faults(), dtype=np.uint8),
+        session_id=session_id,
+        reset_count=core.resets,
+    )
 
 
-def joint_state_msg(state: RigState, outputs: list[GearOutputs]) -> JointState:
-    """``/joint_states`` coherent with ``state`` (same header): angle, velocity and actuator torque per gear."""
+def encode_state(state: Any) -> bytes:
+    """A :func:`rig_state` as the CDR bytes of a ``freefall_interfaces/RigState`` (what rclpy publishes raw)."""
+    return bytes(rig_typestore().serialize_cdr(state, RIG_STATE_TYPE))
+
+
+def joint_state_msg(stamp: Time, outputs: list[GearOutputs]) -> JointState:
+    """``/joint_states`` coherent with the state stamped ``stamp`` (same header): angle, velocity and actuator
+    torque per gear."""
     joints = JointState(
         name=list(GEAR_IDS),
         position=[o.angle for o in outputs],
         velocity=[o.angular_velocity for o in outputs],
         effort=[o.actuator_torque for o in outputs],
     )
-    joints.header = state.header
+    joints.header.stamp, joints.header.frame_id = stamp, FRAME
     return joints
 
 

@@ -64,7 +64,7 @@ from freefall_common.stamps import seconds
 from freefall_interfaces.msg import FaultCommand, GearIndication, ReleaseCommand, RigState, SimHeartbeat
 from freefall_interfaces.msg import FlightCondition as FlightConditionMsg
 from freefall_interfaces.srv import Hold, Step
-from freefall_sim.messages import MARKER_RATE, GearDrawing, joint_state_msg, rig_state_msg, status
+from freefall_sim.messages import MARKER_RATE, GearDrawing, encode_state, joint_state_msg, rig_state, status
 from freefall_sim.model import GearOutputs, ParameterError, cross_check, load_parameters
 from freefall_sim.model.extension import warm_up
 from freefall_sim.model.params import ParameterSet
@@ -545,9 +545,9 @@ class SimNode(Node):
     def _publish_state(self, outputs: list[GearOutputs], stamp: Time) -> None:
         if self._clock_pub is not None:
             self._clock_pub.publish(Clock(clock=stamp))
-        state = rig_state_msg(self.core, outputs, stamp, self.session_id, self._release_stamps)
-        self._state_pub.publish(state)
-        self._joint_pub.publish(joint_state_msg(state, outputs))
+        state = rig_state(self.core, outputs, stamp, self.session_id, self._release_stamps)
+        self._state_pub.publish(encode_state(state))
+        self._joint_pub.publish(joint_state_msg(stamp, outputs))
         now = stamp.sec * 1_000_000_000 + stamp.nanosec
         phases = tuple(o.phase for o in outputs)
         clock_went_back = now < self._markers_due - MARKER_PERIOD_NS

@@ -334,8 +334,8 @@ def bench_monitor(repeat: int) -> dict:
     from freefall_cli.node import executable
     from freefall_common.gears import GEAR_IDS
     from freefall_common.names import RIG_STATE, TOPIC_TYPES
+    from freefall_common.typestore import rig_typestore
     from freefall_interfaces.msg import ActuatorHydraulics, GearState, RigState
-    from freefall_monitor.bag import rig_typestore
     from freefall_monitor.recorder import BagRecorder
     from freefall_rig.client import RigClient
     from freefall_rig.launching import NodeProcess, lease_domain

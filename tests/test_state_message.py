@@ -1,0 +1,90 @@
+"""``/freefall/state`` as the sim encodes it (rosbags' classes and encoder): rclpy decodes it into the core's
+state at that tick, field for field."""
+
+import pytest
+from builtin_interfaces.msg import Time
+from rclpy.serialization import deserialize_message
+
+from freefall_common.faults import FAULTS
+from freefall_common.flight import FIELD_NAMES
+from freefall_common.gears import GEAR_IDS
+from freefall_common.ros import time_msg
+from freefall_interfaces.msg import RigState
+from freefall_sim.messages import FRAME, encode_state, rig_state
+from freefall_sim.model import Phase, load_nominal
+from freefall_sim.rig_core import RigCore, SetFlightCondition, validate_fault
+
+CODE = {fault.name: fault.code for fault in FAULTS}
+
+
+def decoded(core: RigCore, release_stamps: dict[str, Time]) -> tuple[RigState, Time]:
+    stamp = time_msg(core.time)
+    data = encode_state(rig_state(core, core.outputs(), stamp, "a-session", release_stamps))
+    return deserialize_message(data, RigState), stamp
+
+
+def test_the_encoded_state_is_the_core_at_that_tick_field_for_field():
+    core = RigCore(load_nominal(), 0.01)
+    core.submit(validate_fault("nose_gear", CODE["RESTRICTOR_CLOG"], 0.5))
+    core.submit(validate_fault("right_main_gear", CODE["UPLOCK_JAM"], 0.0))
+    core.submit(SetFlightCondition(core.flight.replaced({"roll": 0.05, "true_airspeed": 80.0})))
+    core.tick()
+    core.submit(core.validate_release(("nose_gear", "left_main_gear")))
+    released = {g: time_msg(core.time) for g in ("nose_gear", "left_main_gear")}
+    seen_locked = seen_moving = False
+    while core.time < 20.0 and not seen_locked:
+        core.tick()
+        state, stamp = decoded(core, released)
+        assert (state.header.stamp, state.header.frame_id) == (stamp, FRAME)
+        assert (state.session_id, state.reset_count) == ("a-session", core.resets)
+        assert list(state.active_faults) == core.active_faults() and len(state.active_faults) == 2
+        assert state.flight_condition.header.stamp == stamp
+        assert [getattr(state.flight_condition, f) for f in FIELD_NAMES] == [
+            getattr(core.flight, f) for f in FIELD_NAMES
+        ]
+        system = core.simulation.system
+        hydraulics = state.hydraulics
+        assert (hydraulics.reservoir_pressure, hydraulics.fluid_temperature) == (
+            system.reservoir_pressure,
+            system.fluid.temperature,
+        )
+        assert (hydraulics.fluid_density, hydraulics.fluid_viscosity) == (
+            system.fluid.density,
+            system.fluid.dynamic_viscosity,
+        )
+        for gear_id, gear, actuator, out, history in zip(
+            GEAR_IDS, state.gears, hydraulics.actuators, core.outputs(), core.simulation.histories
+        ):
+            assert (gear.gear_id, actuator.gear_id) == (gear_id, gear_id)
+            assert gear.phase == out.phase
+            for name in ("angle", "angular_velocity", "kinetic_energy", "actuator_stroke", "actuator_force"):
+                assert getattr(gear, name) == getattr(out, name), name
+            assert (gear.uplock_sensor, gear.downlock_sensor) == (out.uplock_sensor, out.downlock_sensor)
+            assert (gear.peak_angular_velocity, gear.peak_pressure) == (
+                history.peak_angular_velocity,
+                history.peak_pressure,
+            )
+            assert gear.release_time == released.get(gear_id, Time())
+            lock = history.lock
+            assert (gear.extension_time, gear.kinetic_energy_at_lock) == (
+                (lock.extension_time, lock.kinetic_energy_at_lock) if lock else (0.0, 0.0)
+            )
+            for name in ("extend_chamber_pressure", "retract_chamber_pressure", "extend_line_flow"):
+                assert getattr(actuator, name) == getattr(out, name), name
+            assert (actuator.retract_line_flow, actuator.cavitating) == (out.retract_line_flow, out.cavitating)
+            seen_moving |= out.phase == Phase.IN_TRANSIT
+            seen_locked |= lock is not None and lock.kinetic_energy_at_lock > 0.0
+    assert seen_moving and seen_locked
+    assert state.gears[GEAR_IDS.index("right_main_gear")].phase == Phase.UPLOCKED  # jammed and not released
+
+
+@pytest.mark.parametrize("session", ["", "x" * 64])
+def test_strings_of_any_length_keep_the_encoding_aligned(session):
+    """The CDR layout shifts with the strings' lengths (alignment of what follows them)."""
+    core = RigCore(load_nominal(), 0.01)
+    core.tick()
+    stamp = time_msg(core.time)
+    state = deserialize_message(encode_state(rig_state(core, core.outputs(), stamp, session, {})), RigState)
+    assert state.session_id == session
+    assert [g.angle for g in state.gears] == [o.angle for o in core.outputs()]
+    assert state.hydraulics.fluid_density == core.simulation.system.fluid.density
