@@ -131,12 +131,13 @@ def test_realtime_mode_tracks_the_wall_clock(start_sim):
 def test_heartbeat_and_diagnostics_keep_their_rates_while_ticking_and_held(start_sim, mode):
     """A stepping thread publishes them between its ticks and while held (the executor's timers only when no
     thread steps): 10 Hz and 1 Hz of wall time in each state, counted by when the sim published them (a busy
-    client takes them late, a fast sim's thousands of states a second first)."""
+    client takes them late, a fast sim's thousands of states a second first) over the window as it was (a
+    loaded machine wakes the test up to a second late from a 2 s sleep)."""
     from freefall_interfaces.msg import SimHeartbeat
 
     _, client = start_sim(mode)
 
-    def over(seconds: float) -> tuple[list, int]:
+    def over(seconds: float) -> tuple[list, int, float]:
         began = time.time()
         time.sleep(seconds)
         ended = time.time()
@@ -148,16 +149,19 @@ def test_heartbeat_and_diagnostics_keep_their_rates_while_ticking_and_held(start
         with client._lock:
             beats = [b for b, t in zip(client.heartbeats, client.heartbeats_published) if began <= t < ended]
             arrays = sum(began <= t < ended for t in client.diagnostics_published)
-        return beats, arrays
+        return beats, arrays, ended - began
 
-    ticking, diagnostics = over(2.0)
-    assert 12 <= len(ticking) <= 28 and all(b.activity == SimHeartbeat.TICKING for b in ticking)
-    assert 1 <= diagnostics <= 3
+    def rates_kept(beats: list, arrays: int, window: float) -> bool:
+        return 6.0 <= len(beats) / window <= 14.0 and abs(arrays - window) <= 1.5  # 10 Hz and 1 Hz
+
+    ticking, diagnostics, window = over(2.0)
+    assert rates_kept(ticking, diagnostics, window), (len(ticking), diagnostics, window)
+    assert all(b.activity == SimHeartbeat.TICKING for b in ticking)
     assert client.hold(True).success
     time.sleep(0.3)  # the heartbeats sent before the hold took effect
-    held, diagnostics = over(2.0)
-    assert 12 <= len(held) <= 28 and all(b.activity == SimHeartbeat.HELD for b in held)
-    assert 1 <= diagnostics <= 3
+    held, diagnostics, window = over(2.0)
+    assert rates_kept(held, diagnostics, window), (len(held), diagnostics, window)
+    assert all(b.activity == SimHeartbeat.HELD for b in held)
 
 
 @pytest.mark.parametrize("roll", [0.08, -0.08])
