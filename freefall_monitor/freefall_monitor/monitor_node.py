@@ -6,8 +6,8 @@ A thin adapter: the judgement is :class:`freefall_monitor.monitor.Monitor` (pure
 ``/freefall/state`` and the release commands are also decoded for the checks, in the same handler and in the
 same order as they are written, so a replay of the bag sees exactly what the node saw. The states are decoded
 by rosbags, as a replay decodes them (2.4x faster than rclpy's decode, which builds its message objects field
-by field: 20 against 48 us a state). The executor runs the
-timers and the record service; they and the intake take turns under one lock.
+by field: 20 against 48 us a state). The executor runs the timers and the record service; they and the intake
+take turns under one lock.
 """
 
 from __future__ import annotations

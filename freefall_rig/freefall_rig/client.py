@@ -28,8 +28,8 @@ if TYPE_CHECKING:
 DEFAULT_TIMEOUT = 30.0  # s of wall time
 COMMAND_MATCH_TIMEOUT = 10.0  # s of wall time a command waits for the sim to be matched to its publisher
 SPIN_PERIOD = 0.1  # s: how soon the spinning thread sees close()
-# The sim's newest heartbeats kept (10 s of them). Their reader is as deep: 10 deep, a client whose reader fell
-# more than 1 s behind taking a fast sim's states (seen on a loaded machine) would lose the older ones.
+# The sim's newest heartbeats kept (10 s of them). Their reader is as deep: 10 deep, a client whose reader falls
+# behind taking a fast sim's states (up to 1 s, seen on a loaded machine) would lose the older ones.
 HEARTBEATS_KEPT = 100
 
 

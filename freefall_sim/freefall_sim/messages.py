@@ -16,7 +16,7 @@ from visualization_msgs.msg import Marker, MarkerArray
 
 from freefall_common.flight import FIELD_NAMES
 from freefall_common.gears import GEAR_IDS, GEARS, Gear, Phase, Swing
-from freefall_common.names import SIM_NODE
+from freefall_common.names import RIG_STATE, SIM_NODE, TOPIC_TYPES
 from freefall_common.typestore import rig_typestore
 from freefall_sim.model import GearOutputs
 from freefall_sim.rig_core import RigCore
@@ -35,7 +35,7 @@ PHASE_COLOURS = {
 ACTUATOR_COLOUR = ColorRGBA(r=0.95, g=0.75, b=0.1, a=1.0)
 
 
-RIG_STATE_TYPE = "freefall_interfaces/msg/RigState"
+RIG_STATE_TYPE = TOPIC_TYPES[RIG_STATE]
 
 
 @functools.cache
@@ -53,7 +53,8 @@ def rig_state(
     sim publishes.
 
     rosbags' classes and encoder, not rclpy's: a RigState built and published through rclpy's generated classes
-    cost ~66 us a tick (their constructors and the field-by-field conversion to C), this ~23 us."""
+    cost ~67 us a tick in a warm process (their constructors and the field-by-field conversion to C), this
+    and :func:`encode_state` ~36 us."""
     types = _types()
     ros_time, gear_state = types["builtin_interfaces/msg/Time"], types["freefall_interfaces/msg/GearState"]
     actuator_hydraulics = types["freefall_interfaces/msg/ActuatorHydraulics"]
