@@ -6,7 +6,8 @@ import math
 
 import pytest
 from builtin_interfaces.msg import Time
-from rclpy.serialization import serialize_message
+from rclpy.serialization import deserialize_message, serialize_message
+from visualization_msgs.msg import MarkerArray
 
 from freefall_common import names
 from freefall_common.gears import GEAR_IDS, GEARS, Phase, Swing
@@ -46,15 +47,20 @@ def test_markers_draw_each_leg_and_actuator_where_the_model_has_them(alpha):
         assert (a.x, a.y, a.z) == pytest.approx((b.x, -b.y, b.z))
 
 
-def test_a_drawing_redrawn_is_the_same_as_one_drawn_afresh():
+def test_a_drawing_redrawn_or_encoded_is_the_same_as_one_drawn_afresh():
     core = RigCore(load_nominal(), 0.01)
     drawing = GearDrawing()
     phases = [Phase.UPLOCKED, Phase.IN_TRANSIT, Phase.DOWNLOCKED, Phase.IN_TRANSIT]
     for step, (alpha, phase) in enumerate(zip([0.0, 0.7, math.pi / 2, 0.2], phases)):
         outputs = [dataclasses.replace(out, angle=alpha + 0.1 * i, phase=phase) for i, out in enumerate(core.outputs())]
-        stamp = Time(sec=step, nanosec=10 * step)
+        stamp = Time(sec=step, nanosec=10 * step + 999_999_000 * (step % 2))
+        # what the sim publishes: the bytes of the template, as rclpy decodes them
+        published = deserialize_message(drawing.encode(core, outputs, stamp), MarkerArray)
         redrawn = drawing.draw(core, outputs, stamp)
-        assert serialize_message(redrawn) == serialize_message(gear_markers(core, outputs, stamp))
+        afresh = serialize_message(gear_markers(core, outputs, stamp))
+        assert serialize_message(redrawn) == afresh
+        assert published == deserialize_message(afresh, MarkerArray)
+        assert all(leg.header.stamp == stamp for leg in published.markers)
         assert all(leg.color == PHASE_COLOURS[phase] for leg in redrawn.markers[0::3])
 
 

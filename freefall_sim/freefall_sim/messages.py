@@ -4,12 +4,14 @@ from __future__ import annotations
 
 import functools
 import math
+from collections.abc import Sequence
 from typing import Any
 
 import numpy as np
 from builtin_interfaces.msg import Time
 from diagnostic_msgs.msg import DiagnosticStatus, KeyValue
 from geometry_msgs.msg import Point
+from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import JointState
 from std_msgs.msg import ColorRGBA, Header
 from visualization_msgs.msg import Marker, MarkerArray
@@ -18,6 +20,7 @@ from freefall_common.flight import FIELD_NAMES
 from freefall_common.gears import GEAR_IDS, GEARS, Gear, Phase, Swing
 from freefall_common.names import RIG_STATE, SIM_NODE, TOPIC_TYPES
 from freefall_common.typestore import rig_typestore
+from freefall_sim.cdr import CdrTemplate
 from freefall_sim.model import GearOutputs
 from freefall_sim.rig_core import RigCore
 
@@ -120,17 +123,58 @@ def encode_state(state: Any) -> bytes:
     return bytes(rig_typestore().serialize_cdr(state, RIG_STATE_TYPE))
 
 
-def joint_state_msg(stamp: Time, outputs: list[GearOutputs]) -> JointState:
+class JointStates:
     """``/joint_states`` coherent with the state stamped ``stamp`` (same header): angle, velocity and actuator
-    torque per gear."""
-    joints = JointState(
-        name=list(GEAR_IDS),
-        position=[o.angle for o in outputs],
-        velocity=[o.angular_velocity for o in outputs],
-        effort=[o.actuator_torque for o in outputs],
-    )
-    joints.header.stamp, joints.header.frame_id = stamp, FRAME
-    return joints
+    torque per gear; as a message (:meth:`message`, the same object each time) or as its CDR bytes
+    (:meth:`encode`, what the sim publishes: 7 us to encode and publish, against 12-29 us for the message)."""
+
+    def __init__(self) -> None:
+        zeros = [0.0] * len(GEAR_IDS)
+        self._msg = JointState(name=list(GEAR_IDS), position=zeros, velocity=zeros, effort=zeros)
+        self._msg.header.frame_id = FRAME
+        self._template = CdrTemplate(self._msg, "iI" + 3 * len(GEAR_IDS) * "d", self._fill)
+
+    @staticmethod
+    def _values(stamp: Time, outputs: list[GearOutputs]) -> list[float]:
+        """Stamp (sec, nanosec), then the angles, the angular velocities and the actuator torques."""
+        return [
+            stamp.sec,
+            stamp.nanosec,
+            *(o.angle for o in outputs),
+            *(o.angular_velocity for o in outputs),
+            *(o.actuator_torque for o in outputs),
+        ]
+
+    def _fill(self, values: Sequence[float]) -> None:
+        n = len(GEAR_IDS)
+        self._msg.header.stamp.sec, self._msg.header.stamp.nanosec = int(values[0]), int(values[1])
+        self._msg.position, self._msg.velocity = values[2 : 2 + n], values[2 + n : 2 + 2 * n]
+        self._msg.effort = values[2 + 2 * n : 2 + 3 * n]
+
+    def message(self, stamp: Time, outputs: list[GearOutputs]) -> JointState:
+        """The joint states as a message."""
+        self._fill(self._values(stamp, outputs))
+        return self._msg
+
+    def encode(self, stamp: Time, outputs: list[GearOutputs]) -> bytes:
+        """The joint states as the CDR bytes of the message."""
+        return self._template.encode(self._values(stamp, outputs))
+
+
+class SimClock:
+    """``/clock`` at ``stamp`` as the CDR bytes of a ``rosgraph_msgs/Clock`` (4 us to encode and publish, against
+    7-13 us for the message)."""
+
+    def __init__(self) -> None:
+        self._msg = Clock()
+        self._template = CdrTemplate(self._msg, "iI", self._fill)
+
+    def _fill(self, values: Sequence[float]) -> None:
+        self._msg.clock.sec, self._msg.clock.nanosec = int(values[0]), int(values[1])
+
+    def encode(self, stamp: Time) -> bytes:
+        """The clock message's bytes."""
+        return self._template.encode((stamp.sec, stamp.nanosec))
 
 
 def status(name: str, level: bytes, message: str, values: dict[str, str]) -> DiagnosticStatus:
@@ -144,13 +188,22 @@ def status(name: str, level: bytes, message: str, values: dict[str, str]) -> Dia
     )
 
 
-def _place(point: Point, gear: Gear, u: float, v: float) -> None:
-    """Move ``point`` to a point of ``gear``'s swing plane (``u`` along the stowed gear, ``v`` square to it, up;
-    m) in the aircraft frame. A nose gear stows forward (+x); a main gear stows inboard."""
+def _placed(gear: Gear, u: float, v: float) -> tuple[float, float, float]:
+    """A point of ``gear``'s swing plane (``u`` along the stowed gear, ``v`` square to it, up; m) in the aircraft
+    frame (x, y, z; m). A nose gear stows forward (+x); a main gear stows inboard."""
     if gear.swing is Swing.LONGITUDINAL:
-        point.x, point.y, point.z = NOSE_PIVOT_X + u, 0.0, v
-    else:
-        point.x, point.y, point.z = 0.0, gear.side * (MAIN_PIVOT_Y - u), v
+        return NOSE_PIVOT_X + u, 0.0, v
+    return 0.0, gear.side * (MAIN_PIVOT_Y - u), v
+
+
+def _set(point: Point, x: float, y: float, z: float) -> None:
+    point.x, point.y, point.z = x, y, z
+
+
+# The numbers a drawing changes, in order: the stamp (sec, nanosec), then for each gear the leg's colour (r, g,
+# b, a) and five points (x, y, z each): the leg's pivot and foot, the wheel's centre, the actuator's two ends.
+POINTS_PER_GEAR = 5
+DRAWING_FORMATS = "iI" + len(GEARS) * ("ffff" + POINTS_PER_GEAR * "ddd")
 
 
 class GearDrawing:
@@ -159,7 +212,9 @@ class GearDrawing:
 
     One MarkerArray, built once and redrawn: a new one took ~160 us to build (rosidl's constructors build every
     nested field of nine markers), a redraw moves its points in ~10 us. :meth:`draw` returns the same array
-    each time, so publish (or copy) it before the next draw."""
+    each time, so publish (or copy) it before the next draw. :meth:`encode` gives the same drawing as CDR
+    bytes (:class:`freefall_sim.cdr.CdrTemplate`): what the sim publishes, 7-10 times cheaper than rclpy's
+    conversion of the array."""
 
     def __init__(self) -> None:
         self._header = Header(frame_id=FRAME)  # one header for every marker: one stamp to set a draw
@@ -191,13 +246,22 @@ class GearDrawing:
             actuator.points = [Point(), Point()]
             markers += [leg, wheel, actuator]
         self._array = MarkerArray(markers=markers)
+        self._template = CdrTemplate(self._array, DRAWING_FORMATS, self._fill)
 
     def draw(self, core: RigCore, outputs: list[GearOutputs], stamp: Time) -> MarkerArray:
         """The markers of the gears at ``outputs`` (geometry from ``core``'s model), stamped ``stamp``."""
-        self._header.stamp = stamp
-        markers = self._array.markers
-        for index, (gear, out, model) in enumerate(zip(GEARS, outputs, core.simulation.system.gears)):
-            leg, wheel, actuator = markers[3 * index : 3 * index + 3]
+        self._fill(self._values(core, outputs, stamp))
+        return self._array
+
+    def encode(self, core: RigCore, outputs: list[GearOutputs], stamp: Time) -> bytes:
+        """:meth:`draw`'s markers as the CDR bytes of the MarkerArray (what rclpy publishes raw)."""
+        return self._template.encode(self._values(core, outputs, stamp))
+
+    @staticmethod
+    def _values(core: RigCore, outputs: list[GearOutputs], stamp: Time) -> list[float]:
+        """The drawing's changing numbers, in the order of :data:`DRAWING_FORMATS`."""
+        values: list[float] = [stamp.sec, stamp.nanosec]
+        for gear, out, model in zip(GEARS, outputs, core.simulation.system.gears):
             act = model.actuator
             alpha = out.angle
             leg_end = (model.body.length * math.cos(alpha), -model.body.length * math.sin(alpha))
@@ -206,13 +270,23 @@ class GearDrawing:
                 act.gear_attachment_radius * math.cos(rod_angle),
                 act.gear_attachment_radius * math.sin(rod_angle),
             )
-            leg.color = PHASE_COLOURS[out.phase]
-            _place(leg.points[0], gear, 0.0, 0.0)
-            _place(leg.points[1], gear, *leg_end)
-            _place(wheel.pose.position, gear, *leg_end)
-            _place(actuator.points[0], gear, act.structure_x, act.structure_y)
-            _place(actuator.points[1], gear, *rod_end)
-        return self._array
+            colour = PHASE_COLOURS[out.phase]
+            values += (colour.r, colour.g, colour.b, colour.a)
+            for u, v in ((0.0, 0.0), leg_end, leg_end, (act.structure_x, act.structure_y), rod_end):
+                values += _placed(gear, u, v)
+        return values
+
+    def _fill(self, values: Sequence[float]) -> None:
+        """Write the changing numbers (:data:`DRAWING_FORMATS` order) into the array."""
+        self._header.stamp.sec, self._header.stamp.nanosec = int(values[0]), int(values[1])
+        markers, per_gear = self._array.markers, 4 + 3 * POINTS_PER_GEAR
+        for index in range(len(GEARS)):
+            leg, wheel, actuator = markers[3 * index : 3 * index + 3]
+            first = 2 + index * per_gear
+            leg.color = ColorRGBA(r=values[first], g=values[first + 1], b=values[first + 2], a=values[first + 3])
+            points = (leg.points[0], leg.points[1], wheel.pose.position, actuator.points[0], actuator.points[1])
+            for k, point in enumerate(points):
+                _set(point, *values[first + 4 + 3 * k : first + 7 + 3 * k])
 
 
 def gear_markers(core: RigCore, outputs: list[GearOutputs], stamp: Time) -> MarkerArray:

@@ -64,7 +64,15 @@ from freefall_common.stamps import seconds
 from freefall_interfaces.msg import FaultCommand, GearIndication, ReleaseCommand, RigState, SimHeartbeat
 from freefall_interfaces.msg import FlightCondition as FlightConditionMsg
 from freefall_interfaces.srv import Hold, Step
-from freefall_sim.messages import MARKER_RATE, GearDrawing, encode_state, joint_state_msg, rig_state, status
+from freefall_sim.messages import (
+    MARKER_RATE,
+    GearDrawing,
+    JointStates,
+    SimClock,
+    encode_state,
+    rig_state,
+    status,
+)
 from freefall_sim.model import GearOutputs, ParameterError, cross_check, load_parameters
 from freefall_sim.model.extension import warm_up
 from freefall_sim.model.params import ParameterSet
@@ -172,7 +180,9 @@ class SimNode(Node):
         self._heartbeat_pub = self.create_publisher(SimHeartbeat, names.HEARTBEAT, QOS_DEPTH)
         self._clock_pub = self.create_publisher(Clock, names.CLOCK, depth) if self.mode != names.REALTIME else None
         self._marker_pub = self.create_publisher(MarkerArray, names.MARKERS, depth)
-        self._drawing = GearDrawing()
+        # the tick messages are published as CDR bytes (freefall_sim.cdr): rclpy's conversion of the markers
+        # alone cost ~340 us a drawing
+        self._drawing, self._joint_states, self._sim_clock = GearDrawing(), JointStates(), SimClock()
         self._markers_due = 0  # ns of the rig's clock: the next gear markers are drawn at this stamp or after
         self._drawn_phases: tuple[Phase, ...] = ()  # each gear's phase as last drawn: a change is drawn at once
         self.create_subscription(ReleaseCommand, names.CMD_RELEASE, self._on_release, QOS_DEPTH)
@@ -544,16 +554,16 @@ class SimNode(Node):
 
     def _publish_state(self, outputs: list[GearOutputs], stamp: Time) -> None:
         if self._clock_pub is not None:
-            self._clock_pub.publish(Clock(clock=stamp))
+            self._clock_pub.publish(self._sim_clock.encode(stamp))
         state = rig_state(self.core, outputs, stamp, self.session_id, self._release_stamps)
         self._state_pub.publish(encode_state(state))
-        self._joint_pub.publish(joint_state_msg(stamp, outputs))
+        self._joint_pub.publish(self._joint_states.encode(stamp, outputs))
         now = stamp.sec * 1_000_000_000 + stamp.nanosec
         phases = tuple(o.phase for o in outputs)
         clock_went_back = now < self._markers_due - MARKER_PERIOD_NS
         if now >= self._markers_due or phases != self._drawn_phases or clock_went_back:
             self._markers_due, self._drawn_phases = now + MARKER_PERIOD_NS, phases
-            self._marker_pub.publish(self._drawing.draw(self.core, outputs, stamp))
+            self._marker_pub.publish(self._drawing.encode(self.core, outputs, stamp))
 
     # ----- diagnostics ----------------------------------------------------------------------------
     def _publish_diagnostics(self, extra: DiagnosticStatus | None = None) -> None:

@@ -1,0 +1,88 @@
+"""The tick messages the sim publishes as bytes (``freefall_sim.cdr``): each decodes as the message rclpy
+would have sent, and a template refuses a message it cannot encode."""
+
+import dataclasses
+import math
+
+import pytest
+from builtin_interfaces.msg import Time
+from rclpy.serialization import deserialize_message, serialize_message
+from rosgraph_msgs.msg import Clock
+from sensor_msgs.msg import JointState
+from std_msgs.msg import Header
+
+from freefall_common.gears import GEAR_IDS
+from freefall_sim.cdr import CdrTemplate
+from freefall_sim.messages import FRAME, JointStates, SimClock
+from freefall_sim.model import load_nominal
+from freefall_sim.rig_core import RigCore
+
+STAMPS = [Time(sec=0, nanosec=0), Time(sec=7, nanosec=999_999_999), Time(sec=2**31 - 1, nanosec=1)]
+
+
+def wire(msg: object) -> object:
+    """``msg`` as a reader gets it through rclpy (float32 fields rounded)."""
+    return deserialize_message(serialize_message(msg), type(msg))
+
+
+@pytest.mark.parametrize("stamp", STAMPS)
+def test_joint_states_encoded_are_the_message_and_follow_the_state(stamp):
+    core = RigCore(load_nominal(), 0.01)
+    outputs = [
+        dataclasses.replace(out, angle=0.3 * i, angular_velocity=-1.5 + i, actuator_torque=1e4 * (i - 1))
+        for i, out in enumerate(core.outputs())
+    ]
+    joints = JointStates()
+    published = deserialize_message(joints.encode(stamp, outputs), JointState)
+    assert published == wire(joints.message(stamp, outputs))
+    assert published.header.stamp == stamp and published.header.frame_id == FRAME
+    assert list(published.name) == list(GEAR_IDS)
+    assert list(published.position) == [o.angle for o in outputs]
+    assert list(published.velocity) == [o.angular_velocity for o in outputs]
+    assert list(published.effort) == [o.actuator_torque for o in outputs]
+
+
+@pytest.mark.parametrize("stamp", STAMPS)
+def test_the_clock_encoded_carries_the_stamp(stamp):
+    assert deserialize_message(SimClock().encode(stamp), Clock).clock == stamp
+
+
+def test_a_template_refuses_a_message_whose_layout_follows_its_values():
+    header = Header()
+
+    def fill_frame(values):  # the string's length changes with the value: no fixed layout
+        header.stamp.sec = int(values[0])
+        header.frame_id = "x" * (int(values[0]) % 7 + 1)
+
+    with pytest.raises(ValueError, match="layout"):
+        CdrTemplate(header, "i", fill_frame)
+
+
+def test_a_template_refuses_a_slot_its_fill_does_not_write():
+    header = Header()
+
+    def fill_sec_only(values):
+        header.stamp.sec = int(values[0])
+
+    with pytest.raises(ValueError, match="slot 1"):
+        CdrTemplate(header, "iI", fill_sec_only)
+    with pytest.raises(ValueError, match="allowed"):
+        CdrTemplate(header, "q", fill_sec_only)
+
+
+def test_a_template_writes_a_number_shared_by_several_fields_everywhere():
+    from visualization_msgs.msg import Marker, MarkerArray
+
+    shared = Header(frame_id=FRAME)
+    array = MarkerArray(markers=[Marker(ns=str(k)) for k in range(3)])
+    for marker in array.markers:
+        marker.header = shared
+
+    def fill(values):
+        shared.stamp.sec, shared.stamp.nanosec = int(values[0]), int(values[1])
+        array.markers[1].pose.position.x = values[2]
+
+    template = CdrTemplate(array, "iId", fill)
+    decoded = deserialize_message(template.encode((5, 6, math.pi)), MarkerArray)
+    assert [m.header.stamp for m in decoded.markers] == [Time(sec=5, nanosec=6)] * 3
+    assert [m.pose.position.x for m in decoded.markers] == [0.0, math.pi, 0.0]
