@@ -34,3 +34,32 @@ def test_bench_sweep_compares_serial_local_and_a_dask_cluster_on_the_same_cases(
     share = figures["targets"]["dask_share_of_local"]
     assert share["value"] == figures["dask"]["cases_per_second"] / figures["parallel"]["cases_per_second"]
     assert share["met"] == (share["value"] >= 0.8)
+
+
+def test_the_transport_floor_sends_the_sims_tick_messages_and_its_readers_acknowledge_them_all():
+    from rclpy.serialization import deserialize_message
+
+    from freefall_cli.bench import _transport_floor
+    from freefall_cli.transport_floor import TICK_PERIOD, TICK_TOPICS, tick_payloads
+    from freefall_common import names
+    from freefall_sim.messages import MARKER_RATE
+
+    payloads, marker_every = tick_payloads()
+    assert set(payloads) == set(TICK_TOPICS)
+    decoded = {topic: deserialize_message(data, TICK_TOPICS[topic]) for topic, data in payloads.items()}
+    # one tick's real messages, each decoded as its topic's type: all at the tick's stamp
+    stamps = {
+        (stamp.sec, stamp.nanosec)
+        for stamp in (
+            decoded[names.CLOCK].clock,
+            decoded[names.RIG_STATE].header.stamp,
+            decoded[names.JOINT_STATES].header.stamp,
+            *(marker.header.stamp for marker in decoded[names.MARKERS].markers),
+        )
+    }
+    assert len(stamps) == 1 and stamps.pop() > (0, 0)
+    # the markers at the sim's cadence: the first tick at or after 1 / MARKER_RATE
+    assert (marker_every - 1) * TICK_PERIOD < 1.0 / MARKER_RATE <= marker_every * TICK_PERIOD
+    floor = _transport_floor(readers=1, repeat=1)
+    assert floor["all_acked"]  # every message of every tick reached the reader before the clock stopped
+    assert floor["ticks_per_s"] > 0.0

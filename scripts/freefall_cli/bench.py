@@ -291,7 +291,8 @@ def bench_node(repeat: int) -> dict:
             client.close()
             proc.stop()
     fast = {"simulated_s": simulated, "wall_s": wall, "sim_seconds_per_wall_second": simulated / wall}
-    figures.update(realtime=realtime, fast=fast)
+    transport = _transport_floor(1, repeat)
+    figures.update(realtime=realtime, fast=fast, transport_floor=transport)
     print(f"realtime: tick lateness median {median_late:.3f} ms, p99 {p99_late:.3f} ms, {overruns:.0f} overruns")
     print(
         f"baseline: a process whose thread only wakes on the same 100 Hz schedule, run beside it, is late by median "
@@ -311,6 +312,11 @@ def bench_node(repeat: int) -> dict:
     print(
         f"fast: {simulated:.2f} s simulated in {wall:.2f} s wall = {fast['sim_seconds_per_wall_second']:.1f} "
         "sim s per wall s"
+    )
+    print(
+        f"baseline: the same messages a tick, encoded beforehand, from a bare publisher to 1 bare reader process "
+        f"(rclpy and Fast DDS only, as to the client): {transport['sim_seconds_per_wall_second']:.1f} sim s per wall "
+        f"s (sim / floor = {fast['sim_seconds_per_wall_second'] / transport['sim_seconds_per_wall_second']:.2f})"
     )
     figures["targets"] = {
         "lateness_p99_ms": judged("tick lateness p99", p99_late, 1.0, at_least=False, unit=" ms"),
@@ -390,36 +396,109 @@ def bench_monitor(repeat: int) -> dict:
             client.wait_for_sim(30)
             client.wait_for(lambda: client.indications, 30, "the monitor following the sim")
             node = psutil.Process(monitor.pid)
-            before, wall_before = node.cpu_times(), time.monotonic()
-            client.release()
-            client.wait_for(lambda: client.reports, 40, "the monitor's report")
-            after, wall = node.cpu_times(), time.monotonic() - wall_before
-            cpu = (after.user + after.system - before.user - before.system) / wall * 100
+            shares = []
+            for _ in range(repeat):  # an extension each, after a reset (the monitor judges each one)
+                client.reset()
+                time.sleep(0.3)  # the monitor takes in the up-locked state before the release
+                reports = len(client.reports)
+                before, wall_before = node.cpu_times(), time.monotonic()
+                client.release()
+                client.wait_for(lambda n=reports: len(client.reports) > n, 40, "the monitor's report")
+                after, wall = node.cpu_times(), time.monotonic() - wall_before
+                shares.append((after.user + after.system - before.user - before.system) / wall * 100)
         finally:
             client.close()
             sim.stop()
             monitor.stop()
     shutil.rmtree(log_dir, ignore_errors=True)
-    print(f"  monitor at 100 Hz with recording: {cpu:.1f}% of one core over a {wall:.1f} s extension")
-    fast = _fast_recording()
+    cpu = statistics.median(shares)
+    print(f"  monitor at 100 Hz with recording: {cpu:.1f}% of one core (median over {repeat} {wall:.1f} s extensions)")
+    runs = sorted((_fast_recording() for _ in range(repeat)), key=lambda run: run["sim_seconds_per_wall_second"])
+    fast = runs[len(runs) // 2]
+    recorded = min(run["recorded_states"] / run["ticks"] for run in runs)
     print(
         f"  fast mode with the monitor recording: {fast['simulated_s']:.2f} s simulated in {fast['wall_s']:.2f} s "
-        f"wall = {fast['sim_seconds_per_wall_second']:.1f} sim s per wall s; {fast['recorded_states']} states "
-        f"recorded of {fast['ticks']} ticks"
+        f"wall = {fast['sim_seconds_per_wall_second']:.1f} sim s per wall s (median of {repeat}); "
+        f"{fast['recorded_states']} states recorded of {fast['ticks']} ticks"
+    )
+    floor = _transport_floor(2, repeat)
+    share = fast["sim_seconds_per_wall_second"] / floor["sim_seconds_per_wall_second"]
+    print(
+        f"  baseline: the same messages a tick, encoded beforehand, from a bare publisher to 2 bare reader processes "
+        f"(rclpy and Fast DDS only, as to the monitor and the client): {floor['ticks_per_s']:,.0f} ticks/s = "
+        f"{floor['sim_seconds_per_wall_second']:.1f} sim s per wall s (rig / floor = {share:.2f})"
     )
     targets = {
         "monitor_cpu_percent": judged("monitor CPU at 100 Hz recording", cpu, 10.0, at_least=False, unit=" %"),
         "fast_sim_seconds_per_wall_second": judged(
             "fast mode with recording", fast["sim_seconds_per_wall_second"], 50.0, unit=" sim s/s"
         ),
-        "fast_every_tick_recorded": judged("fast mode ticks recorded", fast["recorded_states"] / fast["ticks"], 1.0),
+        "fast_every_tick_recorded": judged("fast mode ticks recorded (worst run)", recorded, 1.0),
     }
-    return {"writer": writer_figures, "monitor_cpu_percent": cpu, "fast": fast, "targets": targets}
+    return {
+        "writer": writer_figures,
+        "monitor_cpu_percent": cpu,
+        "monitor_cpu_percent_runs": shares,
+        "fast": fast,
+        "fast_runs": runs,
+        "transport_floor": floor,
+        "fast_share_of_floor": share,
+        "targets": targets,
+    }
+
+
+FLOOR_TICKS = 5000  # ticks a transport-floor run sends (50 s of sim time at the default tick)
+
+
+def _transport_floor(readers: int, repeat: int) -> dict:
+    """The fast sim's per-tick messages from a bare publisher to ``readers`` bare reader processes
+    (:mod:`freefall_cli.transport_floor`): the ticks per second rclpy and Fast DDS alone allow (median of
+    ``repeat`` runs), and the sim seconds per wall second that makes at the default tick."""
+    import os
+    import shutil
+    import tempfile
+    from pathlib import Path
+
+    from freefall_cli.transport_floor import TICK_PERIOD
+    from freefall_rig.launching import NodeProcess, lease_domain
+
+    floor = [sys.executable, "-m", "freefall_cli.transport_floor"]
+    log_dir = Path(tempfile.mkdtemp(prefix="freefall-bench-"))
+    runs = []
+    with lease_domain() as lease:
+        reader_procs = [
+            NodeProcess([*floor, "read"], domain_id=lease.domain_id, log_path=log_dir / f"reader{k}.log").start()
+            for k in range(readers)
+        ]
+        try:
+            env = {**os.environ, "ROS_DOMAIN_ID": str(lease.domain_id)}
+            for _ in range(repeat):
+                done = subprocess.run(
+                    [*floor, "publish", str(FLOOR_TICKS), str(readers)],
+                    env=env,
+                    capture_output=True,
+                    text=True,
+                    timeout=180,
+                    check=True,
+                )
+                runs.append(json.loads(done.stdout.splitlines()[-1]))
+        finally:
+            for proc in reader_procs:
+                proc.stop()
+    shutil.rmtree(log_dir, ignore_errors=True)
+    ticks_per_s = statistics.median(run["ticks_per_s"] for run in runs)
+    return {
+        "readers": readers,
+        "ticks_per_s": ticks_per_s,
+        "sim_seconds_per_wall_second": ticks_per_s * TICK_PERIOD,
+        "all_acked": all(run["all_acked"] for run in runs),
+    }
 
 
 def _fast_recording() -> dict:
-    """Both nodes in fast mode, the monitor recording: one extension's sim seconds per wall second, and how
-    many of the sim's ticks the bag holds (every one, from the first tick to the report). The bag is removed."""
+    """Both nodes in fast mode, the monitor recording: one extension's sim seconds per wall second (from the
+    sim resuming with the release to the monitor's report), and how many of the sim's ticks the bag holds
+    (every one, from the first tick to the report). The bag is removed."""
     import shutil
     import tempfile
     import time
@@ -433,8 +512,12 @@ def _fast_recording() -> dict:
     work = Path(tempfile.mkdtemp(prefix="freefall-bench-"))
     try:
         with Rig("fast", bag_dir=work / "bag") as rig:
-            released_at, began = rig.sim_now(), time.monotonic()
-            rig.release()
+            # held, the release is stamped for the sim time it holds at: the extension starts as the ticking
+            # resumes (a release sent to a sim running free lands some ticks after any reading of its time)
+            released_at = rig.hold()
+            rig.release(at=released_at)
+            began = time.monotonic()
+            rig.resume()
             report = rig.wait_report()
             wall = time.monotonic() - began
             locked_at = max(stamp_seconds(event.lock_time) for event in report.events)
