@@ -60,6 +60,6 @@ def test_the_transport_floor_sends_the_sims_tick_messages_and_its_readers_acknow
     assert len(stamps) == 1 and stamps.pop() > (0, 0)
     # the markers at the sim's cadence: the first tick at or after 1 / MARKER_RATE
     assert (marker_every - 1) * TICK_PERIOD < 1.0 / MARKER_RATE <= marker_every * TICK_PERIOD
-    floor = _transport_floor(readers=1, repeat=1)
+    floor = _transport_floor(readers=1, repeat=1, ticks=500)  # a short burst: the suite runs realtime rigs beside
     assert floor["all_acked"]  # every message of every tick reached the reader before the clock stopped
     assert floor["ticks_per_s"] > 0.0

@@ -321,8 +321,12 @@ def test_parameters_change_when_physical_and_are_refused_otherwise(start_sim):
     assert "fluid.temperature" in result[0].reason and "-40" in result[0].reason and "70" in result[0].reason
     result = client.set_parameters(names.SIM_NODE, **{"fluid.temperature": 10.0})
     assert result[0].successful  # the reservoir temperature may drift during an extension
-    client.step(2)
-    assert client.latest().hydraulics.fluid_temperature == pytest.approx(10.0)
+    stepped = client.step(2)
+    # the step's answer can come before its states: judge the state of the last tick stepped
+    after = client.wait_for_state(
+        lambda s: stamp_seconds(s.header.stamp) >= stamp_seconds(stepped.sim_time), 10, "the stepped tick's state"
+    )
+    assert after.hydraulics.fluid_temperature == pytest.approx(10.0)
 
 
 def test_bad_start_parameter_is_refused_naming_it(node_process):

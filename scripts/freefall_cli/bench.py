@@ -450,7 +450,7 @@ def bench_monitor(repeat: int) -> dict:
 FLOOR_TICKS = 5000  # ticks a transport-floor run sends (50 s of sim time at the default tick)
 
 
-def _transport_floor(readers: int, repeat: int) -> dict:
+def _transport_floor(readers: int, repeat: int, ticks: int = FLOOR_TICKS) -> dict:
     """The fast sim's per-tick messages from a bare publisher to ``readers`` bare reader processes
     (:mod:`freefall_cli.transport_floor`): the ticks per second rclpy and Fast DDS alone allow (median of
     ``repeat`` runs), and the sim seconds per wall second that makes at the default tick."""
@@ -474,7 +474,7 @@ def _transport_floor(readers: int, repeat: int) -> dict:
             env = {**os.environ, "ROS_DOMAIN_ID": str(lease.domain_id)}
             for _ in range(repeat):
                 done = subprocess.run(
-                    [*floor, "publish", str(FLOOR_TICKS), str(readers)],
+                    [*floor, "publish", str(ticks), str(readers)],
                     env=env,
                     capture_output=True,
                     text=True,
