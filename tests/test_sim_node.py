@@ -119,12 +119,7 @@ def test_realtime_mode_tracks_the_wall_clock(start_sim):
     client.release()
     moving = client.wait_for_state(lambda s: s.gears[0].phase == IN_TRANSIT, 10, "release")
     locked = client.wait_for_state(all_locked, 30, "all gears down-locked")
-
-    def arrival(state) -> float:  # when the client's reader took it (a busy test thread sees it later)
-        with client._lock:
-            return client.state_arrivals[next(i for i, s in enumerate(client.states) if s is state)]
-
-    wall = arrival(locked) - arrival(moving)
+    wall = client.arrival(locked) - client.arrival(moving)  # as the reader took them (a busy test looks later)
     # realtime stamps are the node's clock; the sim's own extension time is known offline
     simulated = max(offline().values())
     assert wall == pytest.approx(simulated, rel=0.02)

@@ -197,6 +197,15 @@ class RigClient:
         with self._lock:
             return self.states[-1] if self.states else None
 
+    def arrival(self, state: object, after: int = 0) -> float:
+        """``time.monotonic()`` at which the client's reader took ``state``, one of the kept states (looked up
+        from index ``after``): when it came, however late a busy caller looked at it."""
+        with self._lock:
+            for index in range(after, len(self.states)):
+                if self.states[index] is state:
+                    return self.state_arrivals[index]
+        raise ValueError("arrival: the state is not one this client kept")
+
     def snapshot(self) -> list:
         """A copy of every RigState received so far."""
         with self._lock:

@@ -181,7 +181,7 @@ class SimNode(Node):
         self._clock_pub = self.create_publisher(Clock, names.CLOCK, depth) if self.mode != names.REALTIME else None
         self._marker_pub = self.create_publisher(MarkerArray, names.MARKERS, depth)
         # the tick messages are published as CDR bytes (freefall_sim.cdr): rclpy's conversion of the markers
-        # alone cost ~340 us a drawing
+        # alone cost 200-370 us a drawing
         self._drawing, self._joint_states, self._sim_clock = GearDrawing(), JointStates(), SimClock()
         self._markers_due = 0  # ns of the rig's clock: the next gear markers are drawn at this stamp or after
         self._drawn_phases: tuple[Phase, ...] = ()  # each gear's phase as last drawn: a change is drawn at once

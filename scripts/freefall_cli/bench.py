@@ -184,7 +184,7 @@ def _release_latencies(client: RigClient, count: int) -> list[float]:
         sent = time.monotonic()
         client.release(["nose_gear"])
         moving = client.wait_for_state(lambda s: s.gears[0].phase == 1, 5, "IN_TRANSIT", after=mark)
-        arrived = client.state_arrivals[client.states.index(moving, mark)]
+        arrived = client.arrival(moving, after=mark)
         latencies.append((arrived - sent) * 1e3)
     return sorted(latencies)
 

@@ -29,6 +29,7 @@ from freefall_common import names
 from freefall_common.reader import Batch, Reader
 from freefall_common.ros import run_node, time_msg
 from freefall_interfaces.msg import RigState
+from freefall_sim.sim_node import BURST_DEPTH
 
 TICK_TOPICS = {
     names.CLOCK: Clock,
@@ -36,7 +37,6 @@ TICK_TOPICS = {
     names.JOINT_STATES: JointState,
     names.MARKERS: MarkerArray,
 }
-DEPTH = 2000  # the fast sim's writer history (freefall_sim.sim_node.BURST_DEPTH)
 TICK_PERIOD = 0.01  # s, the sim's default tick
 MATCH_TIMEOUT = 30.0  # s of wall time for the readers to be matched, and again to acknowledge the last tick
 
@@ -48,7 +48,7 @@ class FloorReader(Node):
         super().__init__("freefall_bench_floor_reader")
         self._reader = Reader(self, self._drop, name="freefall-floor-reader")
         for topic, msg_class in TICK_TOPICS.items():
-            self._reader.subscribe(msg_class, topic, DEPTH, raw=True)
+            self._reader.subscribe(msg_class, topic, BURST_DEPTH, raw=True)
         self._reader.start()
 
     def _drop(self, batch: Batch) -> None:
@@ -87,7 +87,9 @@ def publish(ticks: int, readers: int) -> dict:
     rclpy.init(signal_handler_options=rclpy.SignalHandlerOptions.NO)
     node = rclpy.create_node("freefall_bench_floor_publisher", start_parameter_services=False)
     try:
-        publishers = {topic: node.create_publisher(msg_class, topic, DEPTH) for topic, msg_class in TICK_TOPICS.items()}
+        publishers = {
+            topic: node.create_publisher(msg_class, topic, BURST_DEPTH) for topic, msg_class in TICK_TOPICS.items()
+        }
         deadline = time.monotonic() + MATCH_TIMEOUT
         while min(p.get_subscription_count() for p in publishers.values()) < readers:
             if time.monotonic() > deadline:
@@ -117,10 +119,13 @@ def main(argv: list[str] | None = None) -> int:
     args = sys.argv[1:] if argv is None else argv
     if args[:1] == ["read"]:
         return run_node(FloorReader, "freefall_bench_floor_reader")
-    if args[:1] == ["publish"] and len(args) == 3:
+    if args[:1] == ["publish"] and len(args) == 3 and all(a.isdigit() and int(a) >= 1 for a in args[1:]):
         print(json.dumps(publish(int(args[1]), int(args[2]))), flush=True)
         return 0
-    print("usage: python -m freefall_cli.transport_floor read | publish TICKS READERS", file=sys.stderr)
+    print(
+        "usage: python -m freefall_cli.transport_floor read | publish TICKS READERS (whole numbers >= 1)",
+        file=sys.stderr,
+    )
     return 2
 
 
