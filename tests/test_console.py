@@ -196,7 +196,8 @@ def test_an_operator_extends_the_gear_and_injects_a_fault_in_a_browser(console, 
     wait(browser, lambda d: lights(d)[1:] == ["GREEN", "GREEN"], "the mains down and locked")
     assert lights(browser)[0] != "GREEN"
     wait(browser, lambda d: d.find_element("id", "verdict").text == "FAIL", "the monitor's FAIL")
-    assert "GEAR NOT DOWN" in browser.find_element("id", "messages").text
+    # the indication is its own topic: published before the report, but not bound to arrive first
+    wait(browser, lambda d: "GEAR NOT DOWN" in d.find_element("id", "messages").text, "GEAR NOT DOWN shown")
     assert "nose_gear" in browser.find_element("id", "summary").text
     browser.execute_script("window.scrollTo(0, 0)")
     browser.save_screenshot(str(SHOTS / "console_fault.png"))

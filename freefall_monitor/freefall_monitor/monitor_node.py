@@ -342,13 +342,13 @@ class MonitorNode(Node):
         for verdict in judgement.lock_events:
             self._publish(self._events_pub, names.LOCK_EVENTS, lock_event_msg(verdict, ros_time(state.header.stamp)))
             self.get_logger().info(f"{verdict.gear_id}: {verdict.detail}")
-        if judgement.report is not None:
-            self._publish_report(judgement.report, ros_time(state.header.stamp))
         self._check_liveness()
         indication = (judgement.lights, judgement.messages)
         if indication != self._indication:
             self._indication = indication
             self._publish_indication()
+        if judgement.report is not None:  # last: what the report sums up (events, indication) is out before it
+            self._publish_report(judgement.report, ros_time(state.header.stamp))
 
     def _publish_report(self, report: Report, stamp: Time) -> None:
         msg = ExtensionReport(
