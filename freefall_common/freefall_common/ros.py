@@ -31,6 +31,15 @@ LATCHED = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE, durability
 LATCHED_STATE = QoSProfile(
     depth=10, reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.TRANSIENT_LOCAL
 )
+# History of the tick topics in fast and lockstep modes, where ticks come back to back (~1 kHz). The sim's writers
+# keep this many: a lost UDP datagram is re-sent from the writer's history when the reader asks (at the next
+# heartbeat, 0.1 s in setup/fastdds_loopback.xml), so it must hold more than that long; 10 (the contract's depth,
+# kept in realtime mode) lasts 10 ms there. A reader of a whole run (the rig's client) keeps no more: what the
+# writer has dropped cannot be asked for again, and Fast DDS 2.14 answers each writer heartbeat by looking up every
+# missing sample in the reader's whole history under the reader's lock. A 10,000-deep client state reader, behind
+# on a busy machine, spent minutes there while its receive thread waited on that lock: two fast rigs in one test
+# saw one rig's states trickle in at a second of sim time per 15 s of wall time (with 2000, they catch up).
+TICK_HISTORY_DEPTH = 2000
 
 
 SIGNAL_POLL = 0.05  # s: how often the spin looks for a stop request (a signal) between callbacks

@@ -51,7 +51,7 @@ class RigClient:
         from rosgraph_msgs.msg import Clock
 
         from freefall_common.reader import Reader
-        from freefall_common.ros import LATCHED
+        from freefall_common.ros import LATCHED, TICK_HISTORY_DEPTH
         from freefall_interfaces.msg import (
             ExtensionReport,
             FaultCommand,
@@ -88,7 +88,8 @@ class RigClient:
         self._release = node.create_publisher(ReleaseCommand, names.CMD_RELEASE, 10)
         self._flight = node.create_publisher(FlightCondition, names.CMD_FLIGHT_CONDITION, 10)
         self._fault = node.create_publisher(FaultCommand, names.CMD_FAULT, 10)
-        depth = 10_000  # keep everything a fast-mode run sends while the test thread looks elsewhere
+        # the low-rate topics: everything a run sends (states: as deep as the sim's writers, see TICK_HISTORY_DEPTH)
+        depth = 10_000
         kept = QoSProfile(
             depth=depth, reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.TRANSIENT_LOCAL
         )
@@ -101,7 +102,7 @@ class RigClient:
         }
         self._reader = Reader(node, self._keep, name="freefall-client-reader")
         for msg_type, topic, qos, store in (
-            (RigState, names.RIG_STATE, depth, self.states),
+            (RigState, names.RIG_STATE, TICK_HISTORY_DEPTH, self.states),
             (DiagnosticArray, names.DIAGNOSTICS, depth, self.diagnostics),
             (GearIndication, names.INDICATION, kept, self.indications),
             (LockEvent, names.LOCK_EVENTS, depth, self.lock_events),

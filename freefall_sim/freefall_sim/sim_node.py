@@ -48,6 +48,7 @@ from freefall_common.gears import GEAR_IDS, Phase
 from freefall_common.outcomes import Activity
 from freefall_common.ros import (
     LATCHED_STATE,
+    TICK_HISTORY_DEPTH,
     StartupError,
     declare_choice,
     declare_flag,
@@ -90,11 +91,6 @@ from freefall_sim.rig_core import (
 QOS_DEPTH = 10  # contract: reliable, keep-last 10
 DIAGNOSTICS_PERIOD = 1.0  # s of wall time
 MAX_STEP_TICKS = 1_000_000
-# Writer history of the tick topics in fast and lockstep modes, where ticks come back to back (~1 kHz): a lost
-# UDP datagram is re-sent from the writer's history when the reader asks (at the next heartbeat, 0.1 s in
-# setup/fastdds_loopback.xml), so the history must hold more than that long; 10 (the contract's depth, kept in
-# realtime mode) lasts 10 ms there. Subscribers see no difference but the holes that do not appear.
-BURST_DEPTH = 2000
 # Fast mode keeps pace with the monitor (its indications carry the stamp of the last state it judged, at 10 Hz of
 # wall time and at every change): a Python monitor handles ~3 messages a tick at well under the sim's ~2000
 # ticks/s, and a queue that grows without end first slows it further, then loses ticks. A monitor whose
@@ -173,7 +169,7 @@ class SimNode(Node):
         self._release_stamps: dict[str, Time] = {}  # stamp of each released gear's release (GearState)
         self._tick_stamp = self._stamp()  # stamp of the last tick (the next release happens at it)
 
-        depth = QOS_DEPTH if self.mode == names.REALTIME else BURST_DEPTH
+        depth = QOS_DEPTH if self.mode == names.REALTIME else TICK_HISTORY_DEPTH
         self._state_pub = self.create_publisher(RigState, names.RIG_STATE, depth)
         self._joint_pub = self.create_publisher(JointState, names.JOINT_STATES, depth)
         self._diag_pub = self.create_publisher(DiagnosticArray, names.DIAGNOSTICS, QOS_DEPTH)

@@ -27,9 +27,8 @@ from visualization_msgs.msg import MarkerArray
 
 from freefall_common import names
 from freefall_common.reader import Batch, Reader
-from freefall_common.ros import run_node, time_msg
+from freefall_common.ros import TICK_HISTORY_DEPTH, run_node, time_msg
 from freefall_interfaces.msg import RigState
-from freefall_sim.sim_node import BURST_DEPTH
 
 TICK_TOPICS = {
     names.CLOCK: Clock,
@@ -48,7 +47,7 @@ class FloorReader(Node):
         super().__init__("freefall_bench_floor_reader")
         self._reader = Reader(self, self._drop, name="freefall-floor-reader")
         for topic, msg_class in TICK_TOPICS.items():
-            self._reader.subscribe(msg_class, topic, BURST_DEPTH, raw=True)
+            self._reader.subscribe(msg_class, topic, TICK_HISTORY_DEPTH, raw=True)
         self._reader.start()
 
     def _drop(self, batch: Batch) -> None:
@@ -88,7 +87,8 @@ def publish(ticks: int, readers: int) -> dict:
     node = rclpy.create_node("freefall_bench_floor_publisher", start_parameter_services=False)
     try:
         publishers = {
-            topic: node.create_publisher(msg_class, topic, BURST_DEPTH) for topic, msg_class in TICK_TOPICS.items()
+            topic: node.create_publisher(msg_class, topic, TICK_HISTORY_DEPTH)
+            for topic, msg_class in TICK_TOPICS.items()
         }
         deadline = time.monotonic() + MATCH_TIMEOUT
         while min(p.get_subscription_count() for p in publishers.values()) < readers:
