@@ -36,9 +36,10 @@ LATCHED_STATE = QoSProfile(
 # heartbeat, 0.1 s in setup/fastdds_loopback.xml), so it must hold more than that long; 10 (the contract's depth,
 # kept in realtime mode) lasts 10 ms there. A reader of a whole run (the rig's client) keeps no more: what the
 # writer has dropped cannot be asked for again, and Fast DDS 2.14 answers each writer heartbeat by looking up every
-# missing sample in the reader's whole history under the reader's lock. A 10,000-deep client state reader, behind
-# on a busy machine, spent minutes there while its receive thread waited on that lock: two fast rigs in one test
-# saw one rig's states trickle in at a second of sim time per 15 s of wall time (with 2000, they catch up).
+# missing sample in the reader's whole history under the reader's lock. With a 10,000-deep client state reader,
+# two fast rigs in one test on a busy machine saw one rig's states trickle in at a second of sim time per 15 s of
+# wall time, the client idle, its event thread found (gdb) in that lookup and its receive thread waiting on the
+# lock; with 2000 they catch up.
 TICK_HISTORY_DEPTH = 2000
 
 
