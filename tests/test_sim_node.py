@@ -2,6 +2,7 @@
 
 import math
 import random
+import statistics
 import time
 
 import pytest
@@ -115,15 +116,24 @@ def test_fast_mode_runs_far_faster_than_real_time(start_sim):
 
 
 def test_realtime_mode_tracks_the_wall_clock(start_sim):
-    _, client = start_sim("realtime")
+    rate = 100.0  # Hz
+    _, client = start_sim("realtime", publish_rate=rate)
     client.release()
     moving = client.wait_for_state(lambda s: s.gears[0].phase == IN_TRANSIT, 10, "release")
     locked = client.wait_for_state(all_locked, 30, "all gears down-locked")
-    wall = client.arrival(locked) - client.arrival(moving)  # as the reader took them (a busy test looks later)
-    # realtime stamps are the node's clock; the sim's own extension time is known offline
+    # realtime stamps are the node's clock: the extension took its simulated time (known offline) on it
     simulated = max(offline().values())
-    assert wall == pytest.approx(simulated, rel=0.02)
     assert stamp_seconds(locked.header.stamp) - stamp_seconds(moving.header.stamp) == pytest.approx(simulated, rel=0.02)
+    # and each state went out when its stamp says, by the DDS clock of its publication (not when a busy client took
+    # it: once 0.76 s late, in a whole suite on two cores); a single tick may go out late on a busy machine (0.3 s
+    # was seen with three realtime sims on two cores), the run as a whole may not
+    with client._lock:
+        kept = list(zip(client.states, client.states_published))
+    first, last = (next(i for i, (s, _) in enumerate(kept) if s is state) for state in (moving, locked))
+    delays = [published - stamp_seconds(s.header.stamp) for s, published in kept[first : last + 1]]
+    # the extension's ticks, each once (the realtime writer keeps 10: a client behind by more may miss a few)
+    assert 0.9 * simulated * rate <= len(delays) <= simulated * rate + 2, len(delays)
+    assert 0.0 <= statistics.median(delays) < 1.0 / rate, statistics.median(delays)
 
 
 @pytest.mark.parametrize("mode", ["realtime", "fast"])

@@ -75,6 +75,7 @@ class RigClient:
         # DDS source timestamp): their rates as the sim kept them, however late a busy client took them
         self.diagnostics_published: list[float] = []
         self.heartbeats_published: deque[float] = deque(maxlen=HEARTBEATS_KEPT)
+        self.states_published: list[float] = []  # the same for each state kept
         # (time.monotonic(), sim time) of the newest /clock samples: unlike the states, which are all kept and
         # may queue behind a busy test thread, a depth-1 /clock reader yields the sim's time of nearly now
         self.clock_samples: deque[tuple[float, float]] = deque(maxlen=1)
@@ -99,6 +100,7 @@ class RigClient:
         self._publication_times = {
             names.DIAGNOSTICS: self.diagnostics_published,
             names.HEARTBEAT: self.heartbeats_published,
+            names.RIG_STATE: self.states_published,
         }
         self._reader = Reader(node, self._keep, name="freefall-client-reader")
         for msg_type, topic, qos, store in (
@@ -136,7 +138,7 @@ class RigClient:
                 self._stores[topic].extend(messages)
                 if topic == names.RIG_STATE:
                     self.state_arrivals.extend([arrived] * len(messages))
-                elif topic in self._publication_times:
+                if topic in self._publication_times:
                     self._publication_times[topic].extend(info["source_timestamp"] * 1e-9 for _, info in taken)
 
     def sim_clock(self) -> tuple[float, float] | None:
