@@ -175,9 +175,13 @@ def test_heartbeat_and_diagnostics_keep_their_rates_while_ticking_and_held(start
 
 @pytest.mark.parametrize("roll", [0.08, -0.08])
 def test_roll_before_release_separates_the_main_gears_mirrored(start_sim, roll):
-    _, client = start_sim("fast")
+    # lockstep: the stream is what the test steps (12 s, every state kept); a fast sim with no monitor to pace it
+    # ran 70 s of sim time past a client starved beside two CPU hogs, and the states it had no room for were lost
+    _, client = start_sim("lockstep")
     client.set_flight_condition(roll=roll, at=soon(client, 0.5))
     client.release(at=soon(client, 1.0))
+    client.wait_delivered()
+    client.step(1200)
     client.wait_for_state(all_locked, 60, "all gears down-locked")
     times = extension_times(client.snapshot())
     expected = offline(roll=roll)

@@ -39,7 +39,8 @@ LATCHED_STATE = QoSProfile(
 # missing sample in the reader's whole history under the reader's lock. With a 10,000-deep client state reader,
 # two fast rigs in one test on a busy machine saw one rig's states trickle in at a second of sim time per 15 s of
 # wall time, the client idle, its event thread found (gdb) in that lookup and its receive thread waiting on the
-# lock; with 2000 they catch up.
+# lock; with 2000 they catch up. The price: a client whose thread takes less than a fast sim sends (no monitor to
+# pace the sim, a machine too busy) loses the oldest of its states once 2000 wait.
 TICK_HISTORY_DEPTH = 2000
 
 
