@@ -385,14 +385,12 @@ def radau_step(
             complex_,
             work[S_NEWTON_TOLERANCE],
         )
-        if not converged:
+        if not converged:  # as RADAU5 does: halve the step, with a fresh Jacobian unless it already is
             if work[S_JAC_CURRENT] == 0.0:
                 finite_difference_jacobian(t, y, f, c, jac, group_of, groups, pattern, typical)
                 work[S_JAC_CURRENT] = 1.0
-                work[S_H_LU] = 0.0
-            else:
-                h *= 0.5
-                work[S_REJECTED] = 1.0
+            h *= 0.5
+            work[S_REJECTED] = 1.0
             continue
         y_new = y + z[2]
         for i in range(n):
