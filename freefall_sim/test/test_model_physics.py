@@ -145,6 +145,7 @@ def test_results_converge_when_tolerances_are_tightened_tenfold():
     for gear_id in GEAR_IDS:
         assert loose[gear_id].extension_time == pytest.approx(tight[gear_id].extension_time, rel=0.005)
         assert loose[gear_id].kinetic_energy_at_lock == pytest.approx(tight[gear_id].kinetic_energy_at_lock, rel=0.005)
+        assert loose[gear_id].peak_pressure == pytest.approx(tight[gear_id].peak_pressure, rel=0.005)
 
 
 def test_chunked_stepping_gives_the_same_result_as_one_chunk():

@@ -126,18 +126,21 @@ def crossing(f: Callable[[float], float], a: float, b: float, tolerance: float =
 def absolute_tolerances(scale: float = 1.0) -> np.ndarray:
     """Absolute tolerance per state component, in each state's own units (times ``scale``).
 
-    Chosen with DEFAULT_RTOL so that extension times and lock energies move by less than 0.05 % when both
-    are tightened tenfold (tests check it); the chamber and line states are allowed more absolute slack than
-    the gear's motion, whose error is what a lock time and energy integrate.
+    Chosen with DEFAULT_RTOL so that extension times, lock energies and peak pressures move by less than
+    0.05 % when both are tightened tenfold (tests check 0.5 %); the chamber and line states are allowed more
+    absolute slack than the gear's motion, whose error is what a lock time and energy integrate.
     """
     per_gear = np.empty(GEAR_SIZE)
     per_gear[[ANGLE, OMEGA]] = 1e-6  # rad, rad/s
-    per_gear[[EXT, RET]] = 1e-10  # m^3 stored: ~0.15 bar in a litre of chamber
+    # m^3 stored: 1.9 bar in a litre of chamber at 1.9 GPa, the order of a gear pressure transducer's accuracy
+    # (0.5 % of a 345 bar range is 1.7 bar); 1e-10 gave the same results (within 0.03 %) in 60 % more steps,
+    # spent on the return line's ringing after the nose gear locks. The manifold's stored volume likewise.
+    per_gear[[EXT, RET]] = 1e-9
     per_gear[[Q_EXT, Q_RET]] = 1e-6  # m^3/s: 0.06 l/min
     per_gear[list(ENERGY_STATES.values())] = 1e-2  # J
     atol = np.empty(STATE_SIZE)
     atol[:MANIFOLD] = np.tile(per_gear, len(GEAR_IDS))
-    atol[MANIFOLD] = 1e-10
+    atol[MANIFOLD] = 1e-9
     atol[Q_RETURN] = 1e-6
     return atol * scale
 
