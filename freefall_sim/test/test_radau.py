@@ -6,9 +6,23 @@ import math
 import numpy as np
 import pytest
 
+from freefall_common.gears import GEAR_IDS
 from freefall_sim.model import load_nominal
 from freefall_sim.model.extension import run_extension
-from freefall_sim.model.radau import DENSE, ERROR_WEIGHTS, GAMMA, MU_COMPLEX, NODES, TI, T, lu_factor, lu_solve
+from freefall_sim.model.radau import (
+    DENSE,
+    ERROR_WEIGHTS,
+    GAMMA,
+    MU_COMPLEX,
+    NODES,
+    TI,
+    T,
+    grouped_jacobian,
+    lu_factor,
+    lu_solve,
+)
+from freefall_sim.model.simulation import TYPICAL_MAGNITUDES, Simulation, jacobian_structure
+from freefall_sim.model.system import FreefallSystem, rig_rhs
 
 pytestmark = pytest.mark.unit
 
@@ -87,6 +101,44 @@ def test_compiled_radau_matches_scipys_radau(overrides):
         assert gear.locked
         assert gear.extension_time == pytest.approx(scipys.gears[gear_id].extension_time, rel=2e-5)
         assert gear.kinetic_energy_at_lock == pytest.approx(scipys.gears[gear_id].kinetic_energy_at_lock, rel=1e-4)
+
+
+REFILL_VALVES = {f"{gear_id}.refill_valve_diameter": 5e-3 for gear_id in GEAR_IDS}
+
+
+@pytest.mark.parametrize(
+    ("overrides", "hydraulics"),
+    [({}, True), (REFILL_VALVES, True), ({}, False)],
+    ids=["nominal", "refill valves", "no hydraulics"],
+)
+def test_the_jacobian_structure_holds_every_dependence_and_the_grouped_jacobian_is_the_dense_one(overrides, hydraulics):
+    """At states along an extension (falling, and after the nose gear's lock), perturbing one state at a time:
+    every derivative that moves is one the structure marks, its constant entries are the true slopes, and the
+    grouped Jacobian the integrators use (several states perturbed at once) is the one-at-a-time one."""
+    params = load_nominal().with_values(overrides, "test")
+    system = FreefallSystem(params, params.nominal_flight(), hydraulics=hydraulics)
+    structure = jacobian_structure(hydraulics, tuple(gear.refill.diameter > 0.0 for gear in system.gears))
+    marked = structure.differenced | (structure.linear != 0.0)
+    constant = structure.linear != 0.0
+    assert constant.any() == hydraulics
+    sim = Simulation(system)
+    sim.release()
+    for t in (0.5, 3.0, 6.0, 7.0, 7.5):
+        sim.advance_to(t)
+        y, c = sim.y.copy(), sim.constants()
+        f = rig_rhs(t, y, c)
+        dense = np.empty((y.size, y.size))
+        for j in range(y.size):
+            shifted = y.copy()
+            shifted[j] += 1.5e-8 * max(abs(y[j]), TYPICAL_MAGNITUDES[j])
+            dense[:, j] = (rig_rhs(t, shifted, c) - f) / (shifted[j] - y[j])
+        assert not (dense != 0.0)[~marked].any(), np.argwhere((dense != 0.0) & ~marked)
+        np.testing.assert_allclose(dense[constant], structure.linear[constant], rtol=1e-6)
+        grouped = grouped_jacobian(
+            t, y, c, structure.group_of, structure.groups, structure.differenced, structure.linear,
+            TYPICAL_MAGNITUDES,
+        )  # fmt: skip
+        np.testing.assert_allclose(grouped[~constant], dense[~constant], rtol=1e-6, atol=0.0)
 
 
 @pytest.mark.parametrize(

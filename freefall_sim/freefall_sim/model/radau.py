@@ -172,14 +172,16 @@ def finite_difference_jacobian(
     group_of: np.ndarray,
     groups: int,
     pattern: np.ndarray,
+    linear: np.ndarray,
     typical: np.ndarray,
 ) -> None:
-    """Forward-difference Jacobian of rig_rhs into ``jac``, perturbing the columns of one group together.
+    """Jacobian of rig_rhs into ``jac``: the constant entries ``linear``, and forward differences where
+    ``pattern`` says derivative i reads state j nonlinearly, perturbing the columns of one group together.
 
-    ``group_of[j]`` is column j's group (-1: never read, its column stays zero); ``pattern[i, j]`` says
-    whether derivative i reads state j. Steps are sqrt(eps) relative to the state, or to ``typical``."""
+    ``group_of[j]`` is column j's group (-1: no differenced entry). Steps are sqrt(eps) relative to the state,
+    or to ``typical``."""
     n = y.shape[0]
-    jac[:, :] = 0.0
+    jac[:, :] = linear
     shifted = y.copy()
     steps = np.empty(n)
     diff = np.empty(n)
@@ -343,6 +345,7 @@ def radau_step(
     group_of: np.ndarray,
     groups: int,
     pattern: np.ndarray,
+    linear: np.ndarray,
     typical: np.ndarray,
 ) -> int:
     """Take one accepted step from (work[S_T], y), rejecting and retrying as the error control needs.
@@ -387,7 +390,7 @@ def radau_step(
         )
         if not converged:  # as RADAU5 does: halve the step, with a fresh Jacobian unless it already is
             if work[S_JAC_CURRENT] == 0.0:
-                finite_difference_jacobian(t, y, f, c, jac, group_of, groups, pattern, typical)
+                finite_difference_jacobian(t, y, f, c, jac, group_of, groups, pattern, linear, typical)
                 work[S_JAC_CURRENT] = 1.0
             h *= 0.5
             work[S_REJECTED] = 1.0
@@ -437,7 +440,7 @@ def radau_step(
         # Keep the step (and the decompositions) when the controller would change it by little.
         work[S_H] = h if 1.0 <= factor < 1.2 else h * factor
         if iterations > 2 and rate > 1e-3:  # Newton slowed down: the Jacobian is stale
-            finite_difference_jacobian(work[S_T], y, f, c, jac, group_of, groups, pattern, typical)
+            finite_difference_jacobian(work[S_T], y, f, c, jac, group_of, groups, pattern, linear, typical)
             work[S_H_LU] = 0.0
             work[S_JAC_CURRENT] = 1.0
         else:
@@ -501,6 +504,7 @@ def radau_advance(
     group_of: np.ndarray,
     groups: int,
     pattern: np.ndarray,
+    linear: np.ndarray,
     typical: np.ndarray,
 ) -> tuple[int, int, bool]:
     """Take steps (:func:`radau_step`) until one ends at or after ``t_end`` or ends with a gear in transit at or
@@ -513,7 +517,7 @@ def radau_advance(
     while True:
         status = radau_step(
             work, y, f, y_old, poly, c, rtol, atol, jac, read, unread, real, complex_, group_of, groups, pattern,
-            typical,
+            linear, typical,
         )  # fmt: skip
         if status != STATUS_OK:
             return status, steps, False
@@ -542,40 +546,75 @@ def initial_step(t: float, y: np.ndarray, f: np.ndarray, c: np.ndarray, rtol: fl
     return min(100.0 * h0, h1)
 
 
-def column_groups(pattern: np.ndarray) -> np.ndarray:
-    """Each column's group (-1: no derivative reads it), from a greedy partition of the columns into groups
-    that share no row, so that one evaluation perturbs a whole group."""
-    group_of = np.full(pattern.shape[1], -1, dtype=np.int64)
-    rows_of: list[np.ndarray] = []
-    for col in np.flatnonzero(pattern.any(axis=0)):
-        for number, rows in enumerate(rows_of):
-            if not (rows & pattern[:, col]).any():
-                rows |= pattern[:, col]
+def column_groups(differenced: np.ndarray, reads: np.ndarray) -> np.ndarray:
+    """Each column's group (-1: no differenced entry), from a greedy partition of the columns into groups, so
+    that one evaluation perturbs a whole group: a column joins a group when no row it is differenced in reads
+    a column of the group, and it reads no row a column of the group is differenced in (``reads``: the
+    differenced entries and the constant ones)."""
+    group_of = np.full(differenced.shape[1], -1, dtype=np.int64)
+    members: list[tuple[np.ndarray, np.ndarray]] = []  # per group: rows differenced, rows read
+    for col in np.flatnonzero(differenced.any(axis=0)):
+        own_differenced, own_reads = differenced[:, col], reads[:, col]
+        for number, (rows_differenced, rows_read) in enumerate(members):
+            if not ((rows_read & own_differenced).any() or (rows_differenced & own_reads).any()):
+                rows_differenced |= own_differenced
+                rows_read |= own_reads
                 group_of[col] = number
                 break
         else:
-            group_of[col] = len(rows_of)
-            rows_of.append(pattern[:, col].copy())
+            group_of[col] = len(members)
+            members.append((own_differenced.copy(), own_reads.copy()))
     return group_of
+
+
+class JacobianStructure:
+    """Where a right-hand side's Jacobian is nonzero and how it is formed (rows: derivatives, columns: states).
+
+    ``differenced`` (bool) marks the entries found by forward differences; ``linear`` holds the entries that are
+    constants, zero elsewhere (none of them differenced). Derived once: ``group_of``, the :func:`column_groups`
+    of the differenced entries (``groups`` of them); ``read``, the states some derivative reads, on which the
+    linear algebra runs; ``unread``, how each other state follows by substitution (see :func:`_solve`)."""
+
+    def __init__(self, differenced: np.ndarray, linear: np.ndarray) -> None:
+        if (differenced & (linear != 0.0)).any():
+            raise ValueError("an entry of the Jacobian is both differenced and constant")
+        self.differenced = differenced
+        self.linear = linear
+        reads = differenced | (linear != 0.0)
+        self.group_of = column_groups(differenced, reads)
+        self.groups = int(self.group_of.max()) + 1
+        self.read = np.flatnonzero(reads.any(axis=0))
+        unread = np.flatnonzero(~reads.any(axis=0))
+        self.unread = np.zeros((unread.size, self.read.size + 2), np.int64)  # row u: (q, count, positions)
+        for u, q in enumerate(unread):
+            positions = np.flatnonzero(reads[q, self.read])
+            self.unread[u, : 2 + positions.size] = (q, positions.size, *positions)
 
 
 @allocating_kernel
 def grouped_jacobian(
-    t: float, y: np.ndarray, c: np.ndarray, group_of: np.ndarray, pattern: np.ndarray, typical: np.ndarray
+    t: float,
+    y: np.ndarray,
+    c: np.ndarray,
+    group_of: np.ndarray,
+    groups: int,
+    pattern: np.ndarray,
+    linear: np.ndarray,
+    typical: np.ndarray,
 ) -> np.ndarray:
     """The Jacobian of rig_rhs at (t, y), as :func:`finite_difference_jacobian` computes it (for scipy's
     solvers)."""
     n = y.shape[0]
     jac = np.zeros((n, n))
-    finite_difference_jacobian(t, y, rig_rhs(t, y, c), c, jac, group_of, group_of.max() + 1, pattern, typical)
+    finite_difference_jacobian(t, y, rig_rhs(t, y, c), c, jac, group_of, groups, pattern, linear, typical)
     return jac
 
 
 class RadauSolver:
     """Compiled Radau IIA from (t0, y0) with no end time, for the constants ``c`` (FreefallSystem.pack).
 
-    ``pattern`` is the Jacobian's sparsity (rows: derivatives, columns: states), ``group_of`` its
-    :func:`column_groups`, ``typical`` the magnitude of each state for finite-difference steps near zero."""
+    ``structure`` says where rig_rhs's Jacobian is nonzero and how it is formed, ``typical`` the magnitude of
+    each state for finite-difference steps near zero."""
 
     def __init__(
         self,
@@ -584,31 +623,26 @@ class RadauSolver:
         y0: np.ndarray,
         rtol: float,
         atol: np.ndarray,
-        pattern: np.ndarray,
-        group_of: np.ndarray,
+        structure: JacobianStructure,
         typical: np.ndarray,
     ) -> None:
         n = y0.size
         self.c = c
         self.rtol = rtol
         self.atol = np.asarray(atol, dtype=float)
-        self.pattern = pattern
+        self.pattern = structure.differenced
+        self.linear = structure.linear
         self.typical = typical
-        self.group_of = group_of
-        self.groups = int(group_of.max()) + 1
+        self.group_of = structure.group_of
+        self.groups = structure.groups
         self.y = np.array(y0, dtype=float)
         self.f = rig_rhs(t0, self.y, c)
         self.y_old = self.y.copy()
         self.poly = np.zeros((n, 3))
         self._point = np.empty(n)  # where peaks() evaluates the polynomial (once a tick: no array a call)
         self.jac = np.zeros((n, n))
-        self.read = np.flatnonzero(group_of >= 0)
+        self.read, self.unread = structure.read, structure.unread
         m = self.read.size  # the linear algebra runs on the states some derivative reads
-        unread = np.flatnonzero(group_of < 0)
-        self.unread = np.zeros((unread.size, m + 2), np.int64)  # see _solve
-        for u, q in enumerate(unread):
-            positions = np.flatnonzero(pattern[q, self.read])
-            self.unread[u, : 2 + positions.size] = (q, positions.size, *positions)
         self.real, self.complex = (
             (np.zeros((m, m), dtype), np.zeros(m, np.int64), np.zeros((2, m, m + 1), np.int64), np.zeros(m, dtype))
             for dtype in (np.float64, np.complex128)
@@ -617,7 +651,9 @@ class RadauSolver:
         self.work[S_T] = self.work[S_T_OLD] = t0
         self.work[S_H] = initial_step(t0, self.y, self.f, c, rtol, self.atol)
         self.work[S_NEWTON_TOLERANCE] = max(10 * np.finfo(float).eps / rtol, min(0.03, rtol**0.5))
-        finite_difference_jacobian(t0, self.y, self.f, c, self.jac, self.group_of, self.groups, pattern, typical)
+        finite_difference_jacobian(
+            t0, self.y, self.f, c, self.jac, self.group_of, self.groups, self.pattern, self.linear, typical
+        )
         self.work[S_JAC_CURRENT] = 1.0
         self.status = "running"
 
@@ -638,7 +674,7 @@ class RadauSolver:
         code, steps, reached = radau_advance(
             t_end, samples, peaks, self.work, self.y, self.f, self.y_old, self.poly, self.c, self.rtol, self.atol,
             self.jac, self.read, self.unread, self.real, self.complex, self.group_of, self.groups, self.pattern,
-            self.typical,
+            self.linear, self.typical,
         )  # fmt: skip
         if code == STATUS_OK:
             return steps, reached, None

@@ -32,7 +32,7 @@ import numpy as np
 
 from freefall_common.flight import FlightCondition
 from freefall_common.gears import GEAR_IDS
-from freefall_sim.model.radau import RadauSolver, column_groups, grouped_jacobian
+from freefall_sim.model.radau import JacobianStructure, RadauSolver, grouped_jacobian
 from freefall_sim.model.system import (
     ANGLE,
     ENERGY_STATES,
@@ -145,21 +145,30 @@ def absolute_tolerances(scale: float = 1.0) -> np.ndarray:
     return atol * scale
 
 
-def jacobian_sparsity() -> np.ndarray:
-    """Which states each derivative reads (rows: derivatives, columns: states).
+@functools.cache
+def jacobian_structure(hydraulics: bool, refill: tuple[bool, ...]) -> JacobianStructure:
+    """Where rig_rhs's Jacobian is nonzero, for a rig with or without ``hydraulics`` and with a refill valve on
+    the gears ``refill`` says (in GEAR_IDS order).
 
-    A gear's derivatives read its own mechanical and hydraulic states and the manifold pressure; the manifold
-    reads every line flow and the return flow; no derivative reads the energy quadratures.
+    A gear's derivatives read its own mechanical and hydraulic states and the manifold pressure. The manifold's
+    volume balance takes each line flow in with weight 1: those entries are constants (0 without hydraulics,
+    when nothing flows), not differenced, so that one perturbation moves the same state of every gear; it reads
+    its own stored volume and the return flow, and, through a gear's refill valve, that gear's extend chamber
+    pressure (its stored volume and, by the chamber's size, its angle). No derivative reads the energy
+    quadratures.
     """
-    pattern = np.zeros((STATE_SIZE, STATE_SIZE), dtype=bool)
+    differenced = np.zeros((STATE_SIZE, STATE_SIZE), dtype=bool)
+    linear = np.zeros((STATE_SIZE, STATE_SIZE))
     physical = [ANGLE, OMEGA, EXT, RET, Q_EXT, Q_RET]
-    for i in range(len(GEAR_IDS)):
-        rows = slice(i * GEAR_SIZE, (i + 1) * GEAR_SIZE)
-        pattern[rows, [i * GEAR_SIZE + k for k in physical]] = True
-        pattern[rows, MANIFOLD] = True
-        pattern[MANIFOLD, [i * GEAR_SIZE + Q_EXT, i * GEAR_SIZE + Q_RET]] = True
-    pattern[MANIFOLD:, MANIFOLD:] = True
-    return pattern
+    for i, has_refill in enumerate(refill):
+        b = i * GEAR_SIZE
+        differenced[b : b + GEAR_SIZE, [b + k for k in physical]] = True
+        differenced[b : b + GEAR_SIZE, MANIFOLD] = True
+        linear[MANIFOLD, [b + Q_EXT, b + Q_RET]] = 1.0 if hydraulics else 0.0
+        if has_refill:
+            differenced[MANIFOLD, [b + ANGLE, b + EXT]] = True
+    differenced[MANIFOLD:, MANIFOLD:] = True
+    return JacobianStructure(differenced, linear)
 
 
 def typical_magnitudes() -> np.ndarray:
@@ -175,8 +184,6 @@ def typical_magnitudes() -> np.ndarray:
     return typical
 
 
-JACOBIAN_PATTERN = jacobian_sparsity()
-COLUMN_GROUPS = column_groups(JACOBIAN_PATTERN)  # each state's perturbation group
 TYPICAL_MAGNITUDES = typical_magnitudes()
 
 
@@ -322,10 +329,10 @@ class Simulation:
 
     def _new_solver(self) -> RadauSolver | OdeSolver:
         constants = self._packed()
+        system = self.system
+        structure = jacobian_structure(system.hydraulics, tuple(gear.refill.diameter > 0.0 for gear in system.gears))
         if self.method == "Radau":
-            return RadauSolver(
-                constants, self._tau, self.y, self.rtol, self.atol, JACOBIAN_PATTERN, COLUMN_GROUPS, TYPICAL_MAGNITUDES
-            )
+            return RadauSolver(constants, self._tau, self.y, self.rtol, self.atol, structure, TYPICAL_MAGNITUDES)
 
         def fun(t: float, y: np.ndarray) -> np.ndarray:
             return rig_rhs(t, y, constants)
@@ -336,7 +343,10 @@ class Simulation:
         if self.method in ("BDF", "scipy-Radau"):
 
             def jac(t: float, y: np.ndarray) -> np.ndarray:
-                return grouped_jacobian(t, y, constants, COLUMN_GROUPS, JACOBIAN_PATTERN, TYPICAL_MAGNITUDES)
+                return grouped_jacobian(
+                    t, y, constants, structure.group_of, structure.groups, structure.differenced, structure.linear,
+                    TYPICAL_MAGNITUDES,
+                )  # fmt: skip
 
             options["jac"] = jac
         return getattr(scipy.integrate, SCIPY_METHODS[self.method])(fun, self._tau, self.y, np.inf, **options)
