@@ -124,7 +124,8 @@ def inspect_parameters(node: object) -> dict[str, tuple[str, ...] | None]:
         parameter = node.get_parameter(name)
         descriptor = node.describe_parameter(name)
         ranges = descriptor.floating_point_range
-        unit = re.search(r"\(([^()]*)\)$", descriptor.description).group(1) if ranges else NONE
+        stated = re.search(r"\(([^()]*)\)$", descriptor.description) if ranges else None
+        unit = stated.group(1) if stated else NONE  # a number with no unit says none
         if ranges:
             span = f"[{ranges[0].from_value:g}, {ranges[0].to_value:g}]"
         elif descriptor.additional_constraints.startswith("one of "):
@@ -133,7 +134,9 @@ def inspect_parameters(node: object) -> dict[str, tuple[str, ...] | None]:
             span = NONE
         rows[name] = (
             name,
-            {"DOUBLE": "double", "DOUBLE_ARRAY": "double[]", "STRING": "string", "BOOL": "bool"}[parameter.type_.name],
+            {"DOUBLE": "double", "DOUBLE_ARRAY": "double[]", "INTEGER": "integer", "STRING": "string", "BOOL": "bool"}[
+                parameter.type_.name
+            ],
             unit,
             span,
             value_words(parameter.value),
@@ -145,7 +148,7 @@ def inspect_parameters(node: object) -> dict[str, tuple[str, ...] | None]:
 def value_words(value: object) -> str:
     if isinstance(value, bool):
         return "true" if value else "false"
-    if isinstance(value, float):
+    if isinstance(value, (int, float)):
         return f"{value:g}"
     if isinstance(value, str):
         return value or "(empty)"

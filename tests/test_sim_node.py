@@ -1,6 +1,7 @@
 """freefall_sim as a real node (subprocess, launch-free): timing modes, commands, faults, parameters, fuzz."""
 
 import math
+import os
 import random
 import statistics
 import time
@@ -24,9 +25,10 @@ def start_sim(node_process, ros_domain):
     """Factory: start freefall_sim with ROS parameters, and a client connected to it."""
     clients = []
 
-    def start(mode: str = "fast", **params: object):
+    def start(mode: str = "fast", wrapper: tuple[str, ...] = (), **params: object):
+        """``wrapper``: a command the node runs under (it execs the node: same process)."""
         args = [f"mode:={mode}"] + [f"{k}:={v}" for k, v in params.items()]
-        argv = [str(SIM_NODE), "--ros-args"] + [a for arg in args for a in ("-p", arg)]
+        argv = [*wrapper, str(SIM_NODE), "--ros-args"] + [a for arg in args for a in ("-p", arg)]
         proc = node_process(argv, name="sim")
         client = RigClient(ros_domain)
         clients.append(client)
@@ -134,6 +136,59 @@ def test_realtime_mode_tracks_the_wall_clock(start_sim):
     # the extension's ticks, each once (the realtime writer keeps 10: a client behind by more may miss a few)
     assert 0.9 * simulated * rate <= len(delays) <= simulated * rate + 2, len(delays)
     assert 0.0 <= statistics.median(delays) < 1.0 / rate, statistics.median(delays)
+
+
+def fifo_threads(pid: int) -> list[int]:
+    """SCHED_FIFO priority of each thread of process ``pid`` that runs on that policy."""
+    from pathlib import Path
+
+    priorities = []
+    for task in Path(f"/proc/{pid}/task").iterdir():
+        try:
+            if os.sched_getscheduler(int(task.name)) == os.SCHED_FIFO:
+                priorities.append(os.sched_getparam(int(task.name)).sched_priority)
+        except ProcessLookupError:  # a thread that ended meanwhile
+            continue
+    return priorities
+
+
+# Runs a command without the capability that lets root raise a thread's scheduling priority (util-linux).
+WITHOUT_SYS_NICE = ("setpriv", "--bounding-set=-sys_nice", "--inh-caps=-sys_nice")
+
+
+@pytest.mark.parametrize(
+    ("asked", "wrapper"),
+    [(None, ()), (0, ()), (7, ()), (None, WITHOUT_SYS_NICE)],
+    ids=["default", "none", "7", "refused"],
+)
+def test_the_realtime_stepping_thread_runs_at_the_priority_asked_or_diagnostics_say_why_not(start_sim, asked, wrapper):
+    """One thread, the stepping one, on SCHED_FIFO at realtime_priority (default 40), and /diagnostics saying
+    so; where the system refuses it (no rtprio limit), normal scheduling and the refusal in the diagnostics."""
+    params = {} if asked is None else {"realtime_priority": asked}
+    proc, client = start_sim("realtime", wrapper, **params)
+    client.wait_for(lambda: client.diagnostic_value("realtime_priority_in_force") is not None, 10, "diagnostics")
+    in_force = client.diagnostic_value("realtime_priority_in_force")
+    with client._lock:
+        words = [kv.value for a in client.diagnostics for s in a.status for kv in s.values if kv.key == "scheduling"]
+    expected = 40 if asked is None else asked
+    if in_force:
+        assert in_force == expected and words[-1] == f"SCHED_FIFO {expected}"
+        assert fifo_threads(proc.pid) == [expected]
+    else:  # asked for none, or refused by the system, which must then be said
+        assert expected == 0 or ("refused" in words[-1] and "refused SCHED_FIFO" in proc.log_text()), words[-1]
+        assert fifo_threads(proc.pid) == []
+    if wrapper:
+        assert not in_force
+
+
+@pytest.mark.parametrize("value", ["40.5", "99", "-1"])
+def test_a_bad_realtime_priority_is_refused_at_start_naming_it(node_process, value):
+    proc = node_process([str(SIM_NODE), "--ros-args", "-p", f"realtime_priority:={value}"], name="sim")
+    deadline = time.monotonic() + 20
+    while proc.is_running() and time.monotonic() < deadline:
+        time.sleep(0.05)
+    assert proc.returncode == 2
+    assert "realtime_priority" in proc.log_text() and "[0, 98]" in proc.log_text()
 
 
 @pytest.mark.parametrize("mode", ["realtime", "fast"])

@@ -262,6 +262,7 @@ def bench_node(repeat: int) -> dict:
             median_late = client.diagnostic_value("lateness_median_ms")
             p99_late = client.diagnostic_value("lateness_p99_ms")
             overruns = client.diagnostic_value("overruns")
+            priority = client.diagnostic_value("realtime_priority_in_force")
         finally:
             client.close()
             proc.stop()
@@ -272,6 +273,7 @@ def bench_node(repeat: int) -> dict:
             "lateness_median_ms": median_late,
             "lateness_p99_ms": p99_late,
             "overruns": overruns,
+            "realtime_priority_in_force": priority,
             "cpu_share_percent": cpu,
             "command_latency_median_ms": statistics.median(latencies),
             "command_latency_max_ms": latencies[-1],
@@ -293,7 +295,11 @@ def bench_node(repeat: int) -> dict:
     fast = {"simulated_s": simulated, "wall_s": wall, "sim_seconds_per_wall_second": simulated / wall}
     transport = _transport_floor(1, repeat)
     figures.update(realtime=realtime, fast=fast, transport_floor=transport)
-    print(f"realtime: tick lateness median {median_late:.3f} ms, p99 {p99_late:.3f} ms, {overruns:.0f} overruns")
+    scheduling = f"SCHED_FIFO {priority:.0f}" if priority else "normal scheduling"
+    print(
+        f"realtime: tick lateness median {median_late:.3f} ms, p99 {p99_late:.3f} ms, {overruns:.0f} overruns "
+        f"(stepping thread: {scheduling})"
+    )
     print(
         f"baseline: a process whose thread only wakes on the same 100 Hz schedule, run beside it, is late by median "
         f"{realtime['bare_thread_lateness_median_ms']:.3f} ms, p99 {realtime['bare_thread_lateness_p99_ms']:.3f} ms "
