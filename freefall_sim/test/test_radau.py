@@ -158,8 +158,9 @@ def test_the_lock_crossing_is_found_to_its_tolerance_from_the_lock_side(f, a, b,
     assert f(found) <= 0.0  # the instant returned is at or past the lock, never short of it
 
 
-def test_a_sim_running_the_compiled_radau_never_imports_scipys_integrators():
-    """scipy.integrate costs a third of a second at every node start; only the comparison methods need it."""
+def test_a_sim_running_the_compiled_radau_never_imports_scipys_integrators_or_linear_algebra():
+    """scipy.integrate costs a third of a second at every node start; only the comparison methods need it.
+    numba's BLAS probe imported scipy.linalg (0.2-0.5 s): it is answered without, and np.dot still compiles."""
     import subprocess
     import sys
 
@@ -170,8 +171,11 @@ def test_a_sim_running_the_compiled_radau_never_imports_scipys_integrators():
         "from freefall_sim.model.extension import run_extension\n"
         "p = load_nominal()\n"
         "assert run_extension(p, p.nominal_flight()).gears['nose_gear'].locked\n"
-        "print(sorted(m for m in sys.modules if m.startswith(('scipy.integrate', 'scipy.optimize'))))\n"
+        "print(sorted(m for m in sys.modules if m.startswith(('scipy.integrate', 'scipy.optimize', 'scipy.linalg'))))\n"
+        "import numba, numpy as np\n"
+        "a = np.arange(4.0)\n"
+        "print(numba.njit(lambda x: np.dot(x, x))(a), numba.njit(lambda x: np.vdot(x, x))(a))\n"
     )
     result = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True, timeout=120)
     assert result.returncode == 0, result.stderr
-    assert result.stdout.strip() == "[]"
+    assert result.stdout.split("\n")[:2] == ["[]", "14.0 14.0"]

@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import hashlib
 import os
+import sys
 from collections.abc import Callable
 from pathlib import Path
 from typing import Any, TypeVar, cast
@@ -33,6 +34,28 @@ def _cache_directory() -> Path:
 
 
 numba.config.CACHE_DIR = str(_cache_directory())  # type: ignore[attr-defined]  # set at run time, not typed
+
+
+def _answer_numbas_blas_probe() -> None:
+    """numba's numpy support (``numba.np.arraymath``) probes for a BLAS when the first kernel loads, by importing
+    scipy.linalg: 0.2-0.5 s of CPU in every process that runs the model, for np.vdot and np.inner, which no
+    kernel calls. That probe is answered "none" (those two would run as plain loops); every other use of a BLAS
+    (np.dot, np.linalg) still looks for scipy when it is compiled, as numba does."""
+    if "numba.np.arraymath" in sys.modules:  # loaded already: its probe has run
+        return
+    from numba.np import linalg
+
+    look_for_blas = linalg.ensure_blas
+
+    def ensure_blas() -> None:
+        if sys._getframe(1).f_globals.get("__name__") == "numba.np.arraymath":
+            raise ImportError("no BLAS probe: no kernel calls np.vdot or np.inner")
+        look_for_blas()
+
+    linalg.ensure_blas = ensure_blas
+
+
+_answer_numbas_blas_probe()
 
 
 def kernel(function: F) -> F:
