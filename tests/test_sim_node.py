@@ -77,9 +77,13 @@ def all_locked(state) -> bool:
 
 
 def test_release_locks_every_gear_at_the_offline_times(start_sim):
-    _, client = start_sim("fast")
+    # lockstep, as the roll test: beside two CPU hogs a free-running fast sim (no monitor to pace it) outran the
+    # starved client by more than its 2000 states, and the lost one was the nose gear's first locked state
+    _, client = start_sim("lockstep")
     release_at = soon(client, 1.0)
     client.release(at=release_at)
+    client.wait_delivered()
+    client.step(1100)
     client.wait_for_state(all_locked, 60, "all gears down-locked")
     measured = extension_times(client.snapshot())
     for gear_id, expected in offline().items():
