@@ -83,9 +83,18 @@ class Parameter:
 class ParameterSet(Mapping[str, Parameter]):
     """An immutable, validated set of model parameters, addressed as ``group.name``."""
 
-    def __init__(self, parameters: Mapping[str, Parameter], origin: str) -> None:
+    def __init__(
+        self,
+        parameters: Mapping[str, Parameter],
+        origin: str,
+        *,
+        layout: dict[str, list[tuple[str, str]]] | None = None,
+    ) -> None:
         self._parameters = dict(parameters)
         self.origin = origin
+        # prefix -> its (key, name) pairs, found once and shared by the sets with_values derives (the same keys):
+        # a sweep builds a set per case, and scanning every key for each group took 3 % of a case
+        self._layout: dict[str, list[tuple[str, str]]] = {} if layout is None else layout
 
     def __getitem__(self, key: str) -> Parameter:
         return self._parameters[key]
@@ -112,8 +121,11 @@ class ParameterSet(Mapping[str, Parameter]):
 
     def group(self, prefix: str) -> dict[str, float | str]:
         """Values of every ``prefix.name`` key, by ``name``."""
-        start = prefix + "."
-        return {k[len(start) :]: p.value for k, p in self._parameters.items() if k.startswith(start)}
+        pairs = self._layout.get(prefix)
+        if pairs is None:
+            start = prefix + "."
+            pairs = self._layout[prefix] = [(k, k[len(start) :]) for k in self._parameters if k.startswith(start)]
+        return {name: self._parameters[key].value for key, name in pairs}
 
     def nominal_flight(self) -> flight.FlightCondition:
         """The set's nominal flight condition (the sim node's initial one, ``freefall simulate``'s default)."""
@@ -125,7 +137,7 @@ class ParameterSet(Mapping[str, Parameter]):
         updated = dict(self._parameters)
         for key, value in values.items():
             updated[key] = self._known(key, origin).checked(value, origin, text)
-        return ParameterSet(updated, origin)
+        return ParameterSet(updated, origin, layout=self._layout)
 
     def as_dict(self) -> dict[str, float | str]:
         """Plain ``key -> value`` mapping (for JSON reports and hashing)."""
