@@ -502,8 +502,9 @@ class SimNode(Node):
             if self._scheduling == "normal":  # once, not at every restart of the stepping
                 self.get_logger().warning(
                     f"realtime_priority {priority}: the system refused SCHED_FIFO ({err.strerror}); ticks run at "
-                    f"normal priority, and a busy machine delays them. Allow it with an rtprio limit (ulimit -r "
-                    f"{priority}, /etc/security/limits.conf) or CAP_SYS_NICE; realtime_priority:=0 asks for none"
+                    f"normal priority, and a busy machine delays them. Allow it with an rtprio limit of at least "
+                    f"{priority} (ulimit -r shows it; /etc/security/limits.conf sets it) or CAP_SYS_NICE; "
+                    "realtime_priority:=0 asks for none"
                 )
             self._scheduling = f"normal (SCHED_FIFO {priority} refused: {err.strerror})"
             return
