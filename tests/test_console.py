@@ -6,6 +6,7 @@ import os
 import queue
 import shutil
 import subprocess
+import tempfile
 import threading
 import time
 import urllib.error
@@ -131,9 +132,14 @@ def browser():
     options.binary_location = CHROMIUM
     for argument in ("--headless=new", "--no-sandbox", "--disable-dev-shm-usage", "--window-size=1500,1500"):
         options.add_argument(argument)
-    driver = webdriver.Chrome(service=Service(CHROMEDRIVER), options=options)
+    # Chromium's scratch (profile, singleton socket) in a directory of the test's, removed after: in TMPDIR it
+    # left a /tmp/org.chromium.Chromium.* directory behind at every run. Short: a socket path has 107 bytes.
+    scratch = tempfile.mkdtemp(prefix="freefall-chromium-")
+    service = Service(CHROMEDRIVER, env={**os.environ, "TMPDIR": scratch})
+    driver = webdriver.Chrome(service=service, options=options)
     yield driver
     driver.quit()
+    shutil.rmtree(scratch, ignore_errors=True)
 
 
 def lights(driver) -> list[str]:
