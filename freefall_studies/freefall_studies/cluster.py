@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import contextlib
 import json
+import os
 import shutil
 import subprocess
 import sys
@@ -36,10 +37,14 @@ def loopback_cluster(workers: int) -> Iterator[str]:
     dask = dask_command()
     with tempfile.TemporaryDirectory(prefix="freefall-dask-") as work:
         address_file = Path(work) / "scheduler.json"
+        # the scheduler's and the workers' scratch go with the cluster (by default a dask-scratch-space in /tmp,
+        # left there for good)
+        env = {**os.environ, "DASK_TEMPORARY_DIRECTORY": work}
         started = [
             subprocess.Popen(
                 [dask, "scheduler", "--host", "127.0.0.1", "--port", "0", "--no-dashboard"]
                 + ["--scheduler-file", str(address_file)],
+                env=env,
                 stdout=subprocess.DEVNULL,
                 stderr=subprocess.DEVNULL,
             )
@@ -55,6 +60,7 @@ def loopback_cluster(workers: int) -> Iterator[str]:
                 subprocess.Popen(
                     [dask, "worker", address, "--nworkers", str(workers), "--nthreads", "1"]
                     + ["--no-dashboard", "--host", "127.0.0.1", "--preload", "freefall_studies.worker"],
+                    env=env,
                     stdout=subprocess.DEVNULL,
                     stderr=subprocess.DEVNULL,
                 )

@@ -118,13 +118,15 @@ def test_bad_study_files_are_refused_with_the_reason(tmp_path, text, words):
         assert word in str(err.value)
 
 
-def test_parallel_and_dask_sweeps_give_the_serial_numbers():
+def test_parallel_and_dask_sweeps_give_the_serial_numbers(tmp_path):
+    import dask
     from dask.distributed import LocalCluster
 
     points = lhs_cases([parse_axis("load_factor=0.8:1.3"), parse_axis("pitch-deg=0:8")], 4, seed=7)
     serial = run_sweep(points, workers=1)
     parallel = run_sweep(points, workers=2)
-    with LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None) as cluster:
+    scratch = dask.config.set({"temporary-directory": str(tmp_path)})  # not a dask-scratch-space left in /tmp
+    with scratch, LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None) as cluster:
         on_dask = run_sweep(points, scheduler=cluster.scheduler_address)
     assert serial.cases == parallel.cases == on_dask.cases
     assert serial.fingerprint == on_dask.fingerprint
