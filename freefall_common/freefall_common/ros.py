@@ -71,11 +71,16 @@ def _declare(node: Node, name: str, default: object, descriptor: ParameterDescri
         raise StartupError(f"parameter {name} = {_override(node, name)!r}: allowed {allowed}") from None
 
 
+def _span(low: float, high: float, unit: str) -> str:
+    """``[low, high] unit`` in words (no trailing space for a number with no unit)."""
+    return f"[{low:g}, {high:g}] {unit}".rstrip()
+
+
 def number_descriptor(text: str, low: float, high: float, unit: str, read_only: bool) -> ParameterDescriptor:
     """The descriptor of a number in [low, high] (its range for introspection; ints accepted too)."""
     return ParameterDescriptor(
         description=f"{text} ({unit})" if unit else text,
-        additional_constraints=f"allowed [{low:g}, {high:g}] {unit}".rstrip(),
+        additional_constraints=f"allowed {_span(low, high, unit)}",
         dynamic_typing=True,
         read_only=read_only,
         floating_point_range=[FloatingPointRange(from_value=low, to_value=high)],
@@ -85,9 +90,9 @@ def number_descriptor(text: str, low: float, high: float, unit: str, read_only: 
 def number_problem(name: str, value: object, low: float, high: float, unit: str) -> str | None:
     """Why ``value`` is not a number in [low, high] for parameter ``name``, or None."""
     if isinstance(value, bool) or not isinstance(value, (int, float)):
-        return f"{name} = {value!r} is not a number; allowed [{low:g}, {high:g}] {unit}".rstrip()
+        return f"{name} = {value!r} is not a number; allowed {_span(low, high, unit)}"
     if not (math.isfinite(value) and low <= value <= high):
-        return f"{name} = {value!r} is out of range; allowed [{low:g}, {high:g}] {unit}".rstrip()
+        return f"{name} = {value!r} is out of range; allowed {_span(low, high, unit)}"
     return None
 
 

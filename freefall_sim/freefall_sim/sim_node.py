@@ -130,7 +130,10 @@ class SimNode(Node):
             "ticks; 0 = normal scheduling; where the system refuses it, a warning and normal scheduling",
         )
         if not self.realtime_priority.is_integer():
-            raise StartupError(f"parameter realtime_priority = {self.realtime_priority!r}: a whole number in [0, 98]")
+            low, high = REALTIME_PRIORITY[2:4]
+            raise StartupError(
+                f"parameter realtime_priority = {self.realtime_priority!r}: a whole number in [{low}, {high}]"
+            )
         self._priority_in_force = 0  # the stepping thread's SCHED_FIFO priority (0: normal scheduling)
         self._scheduling = "normal"  # the same in words, with why when the system refused the priority
         self.fast_max_lead = declare_number(

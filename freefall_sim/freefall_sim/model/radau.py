@@ -6,7 +6,8 @@ eigen-decomposition of the Butcher matrix into one real and one complex linear s
 on the states some derivative reads only (the energy quadratures then follow by substitution, :func:`_solve`);
 the error is estimated with the embedded third-order formula (filtered through the real system, once more on
 a first or rejected step) and the step size chosen by the predictive (Gustafsson) controller. The Jacobian is
-a forward difference evaluated in column groups that share no row (:func:`column_groups`), and is only
+a forward difference evaluated in column groups that share no differenced row (:func:`column_groups`; entries
+known to be constant are set, not differenced: :class:`JacobianStructure`), and is only
 recomputed when Newton converges slowly or fails. Dense output is the collocation polynomial.
 
 Everything per step runs in compiled code (:func:`radau_step`), and so do runs of steps up to a time or a
