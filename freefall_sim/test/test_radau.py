@@ -160,7 +160,8 @@ def test_the_lock_crossing_is_found_to_its_tolerance_from_the_lock_side(f, a, b,
 
 def test_a_sim_running_the_compiled_radau_never_imports_scipys_integrators_or_linear_algebra():
     """scipy.integrate costs a third of a second at every node start; only the comparison methods need it.
-    numba's BLAS probe imported scipy.linalg (0.2-0.5 s): it is answered without, and np.dot still compiles."""
+    The kernels are read from numba's cache without refreshing its compiler (whose BLAS probe imports
+    scipy.linalg, 0.2-0.5 s), and a kernel compiled after that still finds what it uses (np.dot, np.vdot)."""
     import subprocess
     import sys
 

@@ -14,12 +14,13 @@ from __future__ import annotations
 
 import hashlib
 import os
-import sys
 from collections.abc import Callable
 from pathlib import Path
 from typing import Any, TypeVar, cast
 
 import numba
+from numba.core.caching import FunctionCache
+from numba.core.runtime import rtsys
 
 F = TypeVar("F", bound=Callable)
 
@@ -36,26 +37,19 @@ def _cache_directory() -> Path:
 numba.config.CACHE_DIR = str(_cache_directory())  # type: ignore[attr-defined]  # set at run time, not typed
 
 
-def _answer_numbas_blas_probe() -> None:
-    """numba's numpy support (``numba.np.arraymath``) probes for a BLAS when the first kernel loads, by importing
-    scipy.linalg: 0.2-0.5 s of CPU in every process that runs the model, for np.vdot and np.inner, which no
-    kernel calls. That probe is answered "none" (those two would run as plain loops); every other use of a BLAS
-    (np.dot, np.linalg) still looks for scipy when it is compiled, as numba does."""
-    if "numba.np.arraymath" in sys.modules:  # loaded already: its probe has run
-        return
-    from numba.np import linalg
+class _CacheReadWithoutRefresh(FunctionCache):
+    """numba's on-disk cache of a kernel, read without first refreshing the compiler's target context.
 
-    look_for_blas = linalg.ensure_blas
+    numba's ``load_overload`` refreshes it before it reads a cache entry: that imports every lowering module of
+    numba (numpy ufuncs, linear algebra, whose BLAS probe imports scipy.linalg, random generators, typed
+    containers...), 0.2-0.5 s of CPU in every process that loads the model, and none of it is used to link
+    machine code read from the cache. What that code needs is numba's runtime (the reference counting of an
+    :func:`allocating_kernel`'s arrays), initialised here as the refresh would. A cache miss compiles as numba
+    does: its compiler refreshes the context itself."""
 
-    def ensure_blas() -> None:
-        if sys._getframe(1).f_globals.get("__name__") == "numba.np.arraymath":
-            raise ImportError("no BLAS probe: no kernel calls np.vdot or np.inner")
-        look_for_blas()
-
-    linalg.ensure_blas = ensure_blas
-
-
-_answer_numbas_blas_probe()
+    def load_overload(self, sig: Any, target_context: Any) -> Any:
+        rtsys.initialize(target_context)
+        return self._load_overload(sig, target_context)
 
 
 def kernel(function: F) -> F:
@@ -79,4 +73,7 @@ def allocating_kernel(function: F) -> F:
 def _compile(function: F, runtime: bool) -> F:
     # ``_nrt`` is numba's own switch for its runtime (a target option its typing stubs do not list).
     options: dict[str, Any] = {"cache": True, "nogil": True, "error_model": "numpy", "_nrt": runtime}
-    return cast(F, numba.njit(**options)(function))
+    compiled = numba.njit(**options)(function)
+    if compiled is not function:  # NUMBA_DISABLE_JIT=1 hands the function back
+        compiled._cache = _CacheReadWithoutRefresh(function)
+    return cast(F, compiled)
