@@ -43,7 +43,10 @@ def test_the_library_holds_every_required_scenario():
 
 @pytest.mark.parametrize("path", LIBRARY, ids=[p.stem for p in LIBRARY])
 def test_library_scenario_meets_its_expectations_in_fast_mode(path, tmp_path):
-    result = run_scenario(load_scenario(path), mode="fast", bag=tmp_path / "bag")
+    # The nodes in this process (a rig option of its own): what a scenario expects is the model's and the
+    # monitor's to meet, and a node process started per scenario cost twice the CPU of its run (imports, the
+    # compiled model, DDS discovery). The scenarios through node processes are the tests below.
+    result = run_scenario(load_scenario(path), mode="fast", bag=tmp_path / "bag", in_process=True)
     assert result.ok, "\n".join(result.failures)
 
 
