@@ -80,9 +80,9 @@ def test_a_fast_mode_recording_is_one_bag_in_sim_time_from_the_first_tick(rig_fa
 def test_two_rigs_in_their_own_namespaces_share_a_domain_and_stay_apart(rig_factory):
     from freefall_rig.launching import lease_domain
 
-    with lease_domain() as lease:
-        a = rig_factory("fast", namespace="/rig_a", domain=lease.domain_id)
-        b = rig_factory("fast", namespace="/rig_b", domain=lease.domain_id)
+    with lease_domain() as lease:  # the nodes in this process: four node processes cost more than the test's run
+        a = rig_factory("fast", namespace="/rig_a", domain=lease.domain_id, in_process=True)
+        b = rig_factory("fast", namespace="/rig_b", domain=lease.domain_id, in_process=True)
         topics = {name for name, _ in a.client.node.get_topic_names_and_types()}
         assert {"/rig_a/freefall/state", "/rig_b/freefall/state", "/rig_a/clock"} <= topics
         assert "/freefall/state" not in topics
