@@ -15,12 +15,14 @@ from collections.abc import Callable
 from typing import Any
 
 from rclpy.node import Node
+from rclpy.serialization import deserialize_message
 from std_srvs.srv import Trigger
 
 from freefall_common import names
 from freefall_common.faults import BY_CODE, FAULTS, FaultError, validate_fault
 from freefall_common.flight import BY_NAME, FIELD_NAMES, FLIGHT_FIELDS, FlightCondition, FlightConditionError
 from freefall_common.gears import GEAR_IDS, GEARS, Phase
+from freefall_common.reader import Batch, Reader
 from freefall_common.ros import LATCHED, LATCHED_STATE, subscribers_matched
 from freefall_interfaces.msg import (
     ExtensionReport,
@@ -41,6 +43,9 @@ OUTCOMES = {
 }
 COMMAND_TOPICS = (names.CMD_RELEASE, names.CMD_FLIGHT_CONDITION, names.CMD_FAULT)
 STATE_DEPTH = 2000  # a fast sim's bursts: the console keeps only the newest, but must not stall the publisher
+# The states come at the sim's tick rate (100 Hz and more) and a page shows them at 10 Hz: they are taken raw off
+# the executor (a Reader) and only the newest is decoded, when a snapshot asks. Decoded in the executor, every
+# one of them, the console took 17-18 % of a core beside an idle realtime rig, more than the sim.
 EVENTS_KEPT = 30  # lock events shown
 Reply = Callable[[bool, str], None]
 
@@ -84,13 +89,14 @@ class ConsoleBridge(Node):
     def __init__(self, **kwargs: Any) -> None:
         super().__init__(names.CONSOLE_NODE, **kwargs)
         self._lock = threading.Lock()
-        self._state: RigState | None = None
+        self._state_raw: bytes | None = None  # the newest state, CDR
+        self._state: RigState | None = None  # the newest state decoded (by _newest_state)
+        self._decoded_raw: bytes | None = None  # the CDR _state was decoded from
         self._state_wall = 0.0  # time.monotonic() of the last state
         self._indication: GearIndication | None = None
         self._report: ExtensionReport | None = None
         self._events: deque[LockEvent] = deque(maxlen=EVENTS_KEPT)
         self._recording = ""  # path the monitor said it records to, "" when stopped or not known
-        self.create_subscription(RigState, names.RIG_STATE, self._on_state, STATE_DEPTH)
         self.create_subscription(GearIndication, names.INDICATION, self._keep("_indication"), LATCHED_STATE)
         self.create_subscription(ExtensionReport, names.REPORT, self._keep("_report"), LATCHED)
         self.create_subscription(LockEvent, names.LOCK_EVENTS, self._on_event, 10)
@@ -100,6 +106,14 @@ class ConsoleBridge(Node):
         self._command_publishers = dict(zip(COMMAND_TOPICS, (self._release, self._flight, self._fault)))
         self._reset = self.create_client(Trigger, names.service_of(names.SIM_NODE, names.RESET))
         self._record = self.create_client(Record, names.service_of(names.MONITOR_NODE, names.RECORD))
+        self._reader = Reader(self, self._on_states, name="freefall-console-reader")
+        self._reader.subscribe(RigState, names.RIG_STATE, STATE_DEPTH, raw=True)
+        self._reader.start()
+
+    def destroy_node(self) -> None:
+        """Stop taking states, then destroy the node."""
+        self._reader.stop()
+        super().destroy_node()
 
     # ----- what the page shows ------------------------------------------------------------------
     def _keep(self, attribute: str) -> Callable[[Any], None]:
@@ -109,9 +123,17 @@ class ConsoleBridge(Node):
 
         return callback
 
-    def _on_state(self, msg: RigState) -> None:
+    def _on_states(self, batch: Batch) -> None:
+        ((_topic, taken),) = batch  # the one topic the reader takes
         with self._lock:
-            self._state, self._state_wall = msg, time.monotonic()
+            self._state_raw, self._state_wall = taken[-1][0], time.monotonic()  # type: ignore[assignment]  # raw
+
+    def _newest_state(self) -> RigState | None:
+        """The newest state, decoded once (call holding the lock)."""
+        if self._state_raw is not self._decoded_raw:
+            self._state = deserialize_message(self._state_raw, RigState)
+            self._decoded_raw = self._state_raw
+        return self._state
 
     def _on_event(self, msg: LockEvent) -> None:
         with self._lock:
@@ -124,7 +146,7 @@ class ConsoleBridge(Node):
     def snapshot(self) -> dict[str, Any]:
         """The rig now, as plain data (SI units)."""
         with self._lock:
-            state, indication, report = self._state, self._indication, self._report
+            state, indication, report = self._newest_state(), self._indication, self._report
             events, age, recording = list(self._events), time.monotonic() - self._state_wall, self._recording
         out: dict[str, Any] = {
             "state": None,
@@ -229,7 +251,8 @@ class ConsoleBridge(Node):
         if unknown:
             raise CommandError(f"flight field {', '.join(unknown)}: allowed {', '.join(FIELD_NAMES)}")
         with self._lock:
-            current = self._state.flight_condition if self._state is not None else None
+            state = self._newest_state()
+            current = state.flight_condition if state is not None else None
         base = {name: getattr(current, name) for name in FIELD_NAMES} if current is not None else {}
         try:
             condition = FlightCondition(**{**base, **{k: BY_NAME[k].check(v) for k, v in given.items()}})
