@@ -57,9 +57,11 @@ def test_a_drawing_redrawn_or_encoded_is_the_same_as_one_drawn_afresh():
         # what the sim publishes: the bytes of the template, as rclpy decodes them
         published = deserialize_message(drawing.encode(core, outputs, stamp), MarkerArray)
         redrawn = drawing.draw(core, outputs, stamp)
-        afresh = serialize_message(gear_markers(core, outputs, stamp))
-        assert serialize_message(redrawn) == afresh
-        assert published == deserialize_message(afresh, MarkerArray)
+        afresh = gear_markers(core, outputs, stamp)
+        # compared as messages: rclpy's serializer leaves CDR's alignment padding as its buffer had it, so the
+        # bytes of two equal messages differ there once the process has serialized others
+        assert redrawn == afresh
+        assert published == deserialize_message(serialize_message(afresh), MarkerArray)  # colours in float32
         assert all(leg.header.stamp == stamp for leg in published.markers)
         assert all(leg.color == PHASE_COLOURS[phase] for leg in redrawn.markers[0::3])
 
