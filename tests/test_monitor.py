@@ -92,6 +92,7 @@ def test_live_verdict_and_replay_of_its_bag_agree_exactly(nodes):
     assert "[2, 119] J" in live.summary and "[2, 58] J" in live.summary
     assert [e.gear_id for e in live.events] == list(GEAR_IDS)
     monitor.stop()
+    sim.stop()  # without its monitor a fast sim runs free: two cores' worth while the bag is replayed
     replayed = replay_json(bag)
     assert replayed["report"]["passed"] == live.passed
     assert replayed["report"]["summary"] == live.summary
