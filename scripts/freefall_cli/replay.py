@@ -148,14 +148,12 @@ def plot_recording(bag: Path, result: Replay, out_dir: Path, title_suffix: str =
     """The replay plots of a recording's last extension, time from its first release, with the recorded limits,
     and its summary figure (``summary.png``: angle, energy, pressure and the verdict table)."""
     from freefall_cli.plots import VerdictRow, limits_text, plot_series, plot_summary
-    from freefall_common.gears import DEFAULT_LIMITS
-    from freefall_monitor.replay import recorded_limits
 
     report = result.reports[-1]
     origin = min(v.release_time for v in report.verdicts)
     series = dict(result.series)
     series["time"] = [t - origin for t in series["time"]]
-    limits = recorded_limits(bag) or DEFAULT_LIMITS
+    limits = result.limits
     locks = {v.gear_id: v.lock_time - origin for v in report.verdicts if v.lock_time is not None}
     bands = {g: (lim.lock_energy_min, lim.lock_energy_max) for g, lim in limits.items()}
     plots = plot_series(series, out_dir, title_suffix=title_suffix, lock_times=locks, energy_limits=bands)
