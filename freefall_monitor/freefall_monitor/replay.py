@@ -58,17 +58,14 @@ def replay(path: Path, limits: dict[str, GearLimits] | None = None, disagree_tim
             found = None if monitor is not None else limits_from_diagnostics([_decoded(store, message)])
             if found is not None:
                 monitor = Monitor(found, disagree_time)
-                for early in waiting:
-                    _feed(monitor, result, early.topic, _decoded(store, early))
-                waiting.clear()
+                _feed_all(monitor, result, store, waiting)
         elif monitor is None:
             waiting.append(message)
         else:
             _feed(monitor, result, message.topic, _decoded(store, message))
     if monitor is None:  # no limits recorded
         monitor = Monitor(dict(DEFAULT_LIMITS), disagree_time)
-        for early in waiting:
-            _feed(monitor, result, early.topic, _decoded(store, early))
+        _feed_all(monitor, result, store, waiting)
     result.limits = monitor.limits
     result.damage, result.incomplete = scan.damage, scan.incomplete
     return result
@@ -76,6 +73,13 @@ def replay(path: Path, limits: dict[str, GearLimits] | None = None, disagree_tim
 
 def _decoded(store: Typestore, message: RawMessage) -> State:
     return store.deserialize_cdr(message.data, message.msgtype)
+
+
+def _feed_all(monitor: Monitor, result: Replay, store: Typestore, waiting: list[RawMessage]) -> None:
+    """The messages that waited for the limits, in their order (``waiting`` is emptied)."""
+    for message in waiting:
+        _feed(monitor, result, message.topic, _decoded(store, message))
+    waiting.clear()
 
 
 def _feed(monitor: Monitor, result: Replay, topic: str, msg: State) -> None:

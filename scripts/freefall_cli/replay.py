@@ -144,7 +144,7 @@ def replay_document(bag: Path) -> tuple[dict, Replay]:
     return document, result
 
 
-def plot_recording(bag: Path, result: Replay, out_dir: Path, title_suffix: str = "") -> list[Path]:
+def plot_recording(result: Replay, out_dir: Path, title_suffix: str = "") -> list[Path]:
     """The replay plots of a recording's last extension, time from its first release, with the recorded limits,
     and its summary figure (``summary.png``: angle, energy, pressure and the verdict table)."""
     from freefall_cli.plots import VerdictRow, limits_text, plot_series, plot_summary
@@ -182,7 +182,7 @@ def run_replay(args: argparse.Namespace) -> int:
     bag = _existing(args.bag)
     document, result = replay_document(bag)
     if args.plot and result.reports:
-        document["plots"] = [str(p) for p in plot_recording(bag, result, Path(args.plot))]
+        document["plots"] = [str(p) for p in plot_recording(result, Path(args.plot))]
     if args.json:
         json.dump(document, sys.stdout, indent=2)
         print()

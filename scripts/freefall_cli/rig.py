@@ -78,7 +78,7 @@ def run(args: argparse.Namespace) -> int:
 
         _, replayed = replay_document(bag)
         if replayed.reports:  # (a recording damaged where its extension ended has nothing to draw)
-            plots = plot_recording(bag, replayed, out_dir / "plots", title_suffix=f" - {scenario.name}")
+            plots = plot_recording(replayed, out_dir / "plots", title_suffix=f" - {scenario.name}")
             document["plots"] = [str(p) for p in plots]
     if args.json:
         json.dump(document, sys.stdout, indent=2)
