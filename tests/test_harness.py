@@ -20,6 +20,7 @@ from freefall_rig.launching import DomainBusy, lease_domain, wait_for
 from freefall_rig.loopback import non_loopback_sockets
 
 ECHO_NODE = Path(__file__).parent / "nodes" / "echo_node.py"
+LIFECYCLE_NODE = Path(__file__).parent / "nodes" / "lifecycle_node.py"
 
 
 def ping_until_pong(domain_id: int, timeout: float = 15.0) -> str:
@@ -70,6 +71,23 @@ def test_a_spin_with_a_wake_interval_runs_callbacks_no_closer_than_it(ros_domain
         assert counted[interval] <= spun / interval + 1 < 2 * (spun / interval + 1) < counted[0.0], counted
     finally:
         context.try_shutdown()
+
+
+def test_a_node_process_waiting_in_its_spin_stops_at_once_on_a_signal(node_process):
+    """Its executor waits an hour between spins (the script sets it): the signal's stop request wakes the spin,
+    and the process ends cleanly well within the 5 s NodeProcess.stop allows before SIGKILL."""
+    proc = node_process([sys.executable, str(LIFECYCLE_NODE), "idle"], name="idle")
+    assert wait_for(lambda: "spinning" in proc.log_text(), 30), proc.log_text()
+    time.sleep(0.2)  # the executor is back in its wait
+    assert proc.stop() == 0, proc.log_text()
+    assert "Traceback" not in proc.log_text()
+
+
+def test_a_failing_callback_ends_the_node_process_with_its_traceback(node_process):
+    proc = node_process([sys.executable, str(LIFECYCLE_NODE), "raise"], name="raise")
+    assert wait_for(lambda: not proc.is_running(), 30), proc.log_text()
+    assert proc.stop() == 1
+    assert "ValueError: boom" in proc.log_text()
 
 
 def test_leased_domains_are_exclusive_and_reusable():

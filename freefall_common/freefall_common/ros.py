@@ -44,7 +44,12 @@ LATCHED_STATE = QoSProfile(
 TICK_HISTORY_DEPTH = 2000
 
 
-SIGNAL_POLL = 0.05  # s: how often the spin looks for a stop request (a signal) between callbacks
+SIGNAL_POLL = 0.05  # s: how often a spin looks for a stop request between callbacks (a node's main thread: a signal)
+# A node process's executor spins on a thread of its own, waiting this long at most (s): a stop request wakes it
+# (a guard condition), so it need not look for one. The main thread looks for signals instead, every SIGNAL_POLL
+# (a Python signal handler runs in the main thread, and only once a blocking call there returns): a timed wait on a
+# lock there costs ~0.02 ms of CPU, where each wake-up of the executor rebuilds its wait set in Python, 0.2-0.7 ms.
+NODE_SPIN_PERIOD = 1.0
 
 
 class StartupError(RuntimeError):
@@ -221,14 +226,22 @@ def run_node(
     make_node: Callable[[], Node], label: str, args: list[str] | None = None, wake_interval: float = 0.0
 ) -> int:
     """Init rclpy, build the node, spin until SIGINT/SIGTERM (``wake_interval`` as :func:`spin_while`), tear down.
-    2 when the node refuses to start.
+    2 when the node refuses to start; a callback's exception ends the spin and is raised here.
 
-    A signal only asks the spin to stop: the callback running when it arrives completes (rclpy's own handler
-    would raise KeyboardInterrupt inside it, e.g. between publishing a message and recording it)."""
+    The executor spins on a thread of its own (see NODE_SPIN_PERIOD). A signal only asks the spin to stop: the
+    callback running when it arrives completes (rclpy's own handler would raise KeyboardInterrupt inside it, e.g.
+    between publishing a message and recording it)."""
     rclpy.init(args=args, signal_handler_options=rclpy.SignalHandlerOptions.NO)
     running = threading.Event()
     running.set()
-    previous = {sig: signal.signal(sig, lambda *_: running.clear()) for sig in (signal.SIGINT, signal.SIGTERM)}
+    wake: list[Callable[[], None]] = []  # the spin's stop guard, once there is one
+
+    def stop(*_: object) -> None:
+        running.clear()
+        for trigger in wake:
+            trigger()
+
+    previous = {sig: signal.signal(sig, stop) for sig in (signal.SIGINT, signal.SIGTERM)}
     try:
         try:
             node = make_node()
@@ -238,12 +251,28 @@ def run_node(
             return 2
         executor = SingleThreadedExecutor()
         executor.add_node(node)
+        wake.append(node.create_guard_condition(lambda: None).trigger)  # work for the executor: its spin returns
+        failures: list[BaseException] = []
+
+        def spin() -> None:
+            try:
+                spin_while(executor, running, NODE_SPIN_PERIOD, wake_interval)
+            except BaseException as err:  # noqa: BLE001 - raised again in the main thread below
+                failures.append(err)
+
+        spinner = threading.Thread(target=spin, name=f"{label}-spin")
+        spinner.start()  # returns at once if a signal came while the node was built
         try:
-            spin_while(executor, running, SIGNAL_POLL, wake_interval)
+            while spinner.is_alive():
+                spinner.join(SIGNAL_POLL)
         finally:
+            stop()
+            spinner.join()
             executor.shutdown()
             node.destroy_node()
             rclpy.try_shutdown()
+        if failures:
+            raise failures[0]
         return 0
     finally:
         for sig, handler in previous.items():

@@ -1,0 +1,41 @@
+"""Nodes run by ``freefall_common.ros.run_node`` as the rig's node processes are, for the life-cycle tests.
+
+``python lifecycle_node.py idle``: a node that prints "spinning" from its first callback and then has nothing
+to do; its executor would wait an hour between spins, so only the stop request can end the spin in time.
+``python lifecycle_node.py raise``: a node whose timer raises ValueError("boom").
+"""
+
+import sys
+
+from rclpy.node import Node
+
+from freefall_common import ros
+
+
+class Idle(Node):
+    """Says it spins, then waits."""
+
+    def __init__(self) -> None:
+        super().__init__("lifecycle_idle")
+        self._timer = self.create_timer(0.01, self._first)
+
+    def _first(self) -> None:
+        self._timer.cancel()
+        print("spinning", flush=True)
+
+
+class Raises(Node):
+    """A callback that fails."""
+
+    def __init__(self) -> None:
+        super().__init__("lifecycle_raises")
+        self.create_timer(0.05, self._fail)
+
+    def _fail(self) -> None:
+        raise ValueError("boom")
+
+
+if __name__ == "__main__":
+    ros.NODE_SPIN_PERIOD = 3600.0  # s: a spin that waited for its timeout would outlast any test
+    make = {"idle": Idle, "raise": Raises}[sys.argv[1]]
+    sys.exit(ros.run_node(make, "lifecycle", sys.argv[2:]))
