@@ -90,6 +90,30 @@ def test_a_failing_callback_ends_the_node_process_with_its_traceback(node_proces
     assert "ValueError: boom" in proc.log_text()
 
 
+def test_a_monitor_whose_intake_failed_stops_and_says_why(node_process, ros_domain, tmp_path):
+    """The intake's thread fails on the first message; the executor raises it and the process ends (it does not
+    go on with a dead intake, judging nothing)."""
+    from freefall_common import names
+    from freefall_interfaces.msg import SimHeartbeat
+
+    proc = node_process(
+        [sys.executable, str(LIFECYCLE_NODE), "monitor", "--ros-args", "-p", f"bag_dir:={tmp_path}"], name="monitor"
+    )
+    context = rclpy.Context()
+    rclpy.init(context=context, domain_id=ros_domain, signal_handler_options=rclpy.SignalHandlerOptions.NO)
+    try:
+        talker = rclpy.create_node("heartbeat_talker", context=context)
+        publisher = talker.create_publisher(SimHeartbeat, names.HEARTBEAT, 10)
+        assert wait_for(lambda: publisher.get_subscription_count() > 0 or not proc.is_running(), 30)
+        publisher.publish(SimHeartbeat())
+        assert wait_for(lambda: not proc.is_running(), 30), proc.log_text()
+    finally:
+        context.try_shutdown()
+    assert proc.stop() == 1
+    log = proc.log_text()
+    assert "the reader thread freefall-intake failed" in log and "ValueError: cannot handle" in log, log
+
+
 def test_leased_domains_are_exclusive_and_reusable():
     with lease_domain() as a, lease_domain() as b:
         assert a.domain_id != b.domain_id

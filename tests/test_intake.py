@@ -14,7 +14,7 @@ from rclpy.qos import QoSProfile, ReliabilityPolicy
 from rclpy.serialization import deserialize_message
 from std_msgs.msg import String
 
-from freefall_common.reader import TAKE_LIMIT
+from freefall_common.reader import TAKE_LIMIT, _Periodic
 from freefall_monitor.intake import Intake
 from freefall_rig.launching import lease_domain
 
@@ -70,6 +70,37 @@ def test_messages_waiting_on_several_topics_are_handed_over_in_the_order_they_we
     assert received == sent
 
 
+def test_periodic_work_runs_on_the_intakes_thread_under_its_lock_with_no_message_coming(nodes):
+    listener, _ = nodes
+    lock = threading.RLock()
+    runs: list[tuple[str, bool]] = []  # (thread, whether another thread could take the lock meanwhile)
+
+    def tick() -> None:
+        others = threading.Thread(target=lambda: runs.append(("probe", lock.acquire(blocking=False))))
+        others.start()
+        others.join()
+        runs.append((threading.current_thread().name, False))
+
+    intake = Intake(listener, TOPICS, 10, lambda *_: None, lock)
+    intake.every(0.02, tick)
+    intake.start()
+    try:
+        wait_until(lambda: len(runs) >= 6, "three periodic runs")
+    finally:
+        intake.stop()
+    assert {name for name, _ in runs} == {"freefall-intake", "probe"}
+    assert not any(taken for _, taken in runs)  # the lock was held for each run
+
+
+def test_a_periodic_task_missed_periods_are_not_made_up():
+    calls: list[int] = []
+    task = _Periodic(period_ns=10, callback=lambda: calls.append(len(calls)), due_ns=100)
+    for now in (99, 100, 105, 135, 139, 140):
+        task.run_if_due(now)
+    assert len(calls) == 3  # at 100, at 135 (once for the periods 110-130 it slept through), at 140
+    assert task.due_ns == 150
+
+
 def test_a_publisher_with_incompatible_qos_is_named_and_a_compatible_one_is_not(nodes):
     listener, talker = nodes
     intake = Intake(listener, TOPICS, 10, lambda *_: None, threading.RLock())
@@ -86,17 +117,21 @@ def test_a_failure_in_the_handler_is_raised_in_the_nodes_thread(nodes):
     def handle(topic: str, data: bytes, sent_ns: int) -> None:
         raise ValueError(f"cannot handle {topic}")
 
-    intake = Intake(listener, TOPICS, 10, handle, threading.RLock())
+    told: list[str] = []  # the owner is told, on the intake's thread
+    intake = Intake(
+        listener, TOPICS, 10, handle, threading.RLock(), on_failure=lambda: told.append(threading.current_thread().name)
+    )
     publisher = talker.create_publisher(String, "intake_a", 10)
     wait_until(lambda: publisher.get_subscription_count(), "match")
     intake.start()
     try:
         intake.check()  # nothing has failed yet
         publisher.publish(String(data="x"))
-        wait_until(lambda: intake.failure is not None, "failure")
+        wait_until(lambda: told, "the owner told of the failure")
         with pytest.raises(RuntimeError, match="intake") as raised:
             intake.check()
         assert isinstance(raised.value.__cause__, ValueError)
+        assert told == ["freefall-intake"]
     finally:
         intake.stop()
 

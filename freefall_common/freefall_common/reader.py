@@ -5,7 +5,10 @@ handlers, each publisher's event handlers, the services, the timers) on every wa
 paid once a message by a topic that comes at a fast sim's tick rate (1-3 kHz). A :class:`Reader`'s
 subscriptions belong to a callback group the executor never runs; one thread waits on them alone (the binding
 rclpy's own ``wait_for_message`` waits with) and on each wake-up takes every waiting message of every topic, up to
-:data:`TAKE_LIMIT` a topic, and hands them over in one batch.
+:data:`TAKE_LIMIT` a topic, and hands them over in one batch. The same thread can run periodic work
+(:meth:`Reader.every`): a wake-up of a thread that wakes for the messages anyway costs less than one of the
+executor, which rebuilds its wait set in Python each time (0.2-0.7 ms of CPU; the monitor's 10 Hz timers were
+2 % of a core).
 
 The subscriptions have no QoS event handlers (the executor would wake for their events, and with the
 subscription outside its wait set it would wake in a loop): :meth:`Reader.unmatched` tells instead which
@@ -15,7 +18,9 @@ topics have a publisher this node discovered but could not match (incompatible Q
 from __future__ import annotations
 
 import threading
+import time
 from collections.abc import Callable
+from dataclasses import dataclass
 
 from rclpy.callback_groups import CallbackGroup
 from rclpy.event_handler import SubscriptionEventCallbacks
@@ -47,14 +52,38 @@ class _NotByTheExecutor(CallbackGroup):
         pass
 
 
+@dataclass
+class _Periodic:
+    """A callback run every ``period_ns`` (monotonic clock) by a reader's thread."""
+
+    period_ns: int
+    callback: Callable[[], None]
+    due_ns: int = 0
+
+    def run_if_due(self, now_ns: int) -> None:
+        """Run the callback if it is due; the next time is the first period boundary after ``now_ns``."""
+        if now_ns >= self.due_ns:
+            self.callback()
+            self.due_ns += self.period_ns * ((now_ns - self.due_ns) // self.period_ns + 1)
+
+
 class Reader:
     """Subscriptions of ``node`` whose messages a thread of their own takes, calling ``handle(batch)`` once a
     wake-up with everything that waited (a :data:`Batch`)."""
 
-    def __init__(self, node: Node, handle: Callable[[Batch], None], name: str = "freefall-reader") -> None:
-        self._node, self._handle = node, handle
+    def __init__(
+        self,
+        node: Node,
+        handle: Callable[[Batch], None],
+        name: str = "freefall-reader",
+        on_failure: Callable[[], None] | None = None,
+    ) -> None:
+        """``on_failure``: called on the reader's thread when it ends with an exception (the owner then raises it
+        with :meth:`check`, e.g. by triggering a guard condition of its executor)."""
+        self._node, self._handle, self._on_failure = node, handle, on_failure
         self._group = _NotByTheExecutor()
         self._subscriptions: list[tuple[str, Subscription]] = []
+        self._periodic: list[_Periodic] = []
         self.failure: Exception | None = None  # what ended the thread, for the owner to raise
         self.wake_ups = 0  # wake-ups that found a message
         self._running = threading.Event()
@@ -73,6 +102,11 @@ class Reader:
         )
         self._subscriptions.append((topic, subscription))
 
+    def every(self, period: float, callback: Callable[[], None]) -> None:
+        """Call ``callback`` on the reader's thread every ``period`` s of the monotonic clock (before :meth:`start`),
+        between batches; a period missed is not made up, as with rclpy's timers."""
+        self._periodic.append(_Periodic(round(period * 1e9), callback))
+
     def start(self) -> None:
         """Start taking messages."""
         self._running.set()
@@ -87,12 +121,14 @@ class Reader:
     def _run(self) -> None:
         context = self._node.context
         wait_set = _rclpy.WaitSet(len(self._subscriptions), 0, 0, 0, 0, 0, context.handle)
+        for task in self._periodic:
+            task.due_ns = time.monotonic_ns() + task.period_ns
         try:
             while self._running.is_set() and context.ok():
                 wait_set.clear_entities()
                 for _, subscription in self._subscriptions:
                     wait_set.add_subscription(subscription.handle)
-                wait_set.wait(STOP_POLL_NS)
+                wait_set.wait(self._wait_ns())
                 if wait_set.get_ready_entities("subscription"):
                     self.wake_ups += 1
                     batch = [
@@ -100,8 +136,17 @@ class Reader:
                     ]
                     if batch:
                         self._handle(batch)
+                for task in self._periodic:
+                    task.run_if_due(time.monotonic_ns())
         except Exception as err:  # noqa: BLE001 - any failure ends the thread and is raised by check()
             self.failure = err
+            if self._on_failure is not None:
+                self._on_failure()
+
+    def _wait_ns(self) -> int:
+        """How long the next wait may last (ns): until the next periodic task is due, at most STOP_POLL_NS."""
+        now = time.monotonic_ns()
+        return max(0, min([STOP_POLL_NS] + [task.due_ns - now for task in self._periodic]))
 
     def unmatched(self) -> dict[str, tuple[int, int]]:
         """Topics with a publisher discovered but not matched: topic -> (publishers discovered, matched)."""

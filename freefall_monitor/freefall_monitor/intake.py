@@ -20,15 +20,31 @@ Handler = Callable[[str, bytes, int], None]  # (topic, CDR bytes, source timesta
 
 class Intake(Reader):
     """Raw subscriptions to ``topics`` of ``node``, served by a thread that calls ``handle(topic, data,
-    sent_ns)`` for each message, in the order sent (each topic's own order kept), while holding ``lock``."""
+    sent_ns)`` for each message, in the order sent (each topic's own order kept), while holding ``lock``; its
+    periodic work holds it too."""
 
     def __init__(
-        self, node: Node, topics: Sequence[tuple[str, type]], depth: int, handle: Handler, lock: threading.RLock
+        self,
+        node: Node,
+        topics: Sequence[tuple[str, type]],
+        depth: int,
+        handle: Handler,
+        lock: threading.RLock,
+        on_failure: Callable[[], None] | None = None,
     ) -> None:
-        super().__init__(node, self._hand_over, name="freefall-intake")
+        super().__init__(node, self._hand_over, name="freefall-intake", on_failure=on_failure)
         self._message_handler, self._lock = handle, lock
         for topic, msg_class in topics:
             self.subscribe(msg_class, topic, depth, raw=True)
+
+    def every(self, period: float, callback: Callable[[], None]) -> None:
+        """As :meth:`Reader.every`, the callback run while holding the lock."""
+
+        def locked() -> None:
+            with self._lock:
+                callback()
+
+        super().every(period, locked)
 
     def _hand_over(self, batch: Batch) -> None:
         waiting = [[(info["source_timestamp"], topic, data) for data, info in taken] for topic, taken in batch]

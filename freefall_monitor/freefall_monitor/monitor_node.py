@@ -6,23 +6,20 @@ A thin adapter: the judgement is :class:`freefall_monitor.monitor.Monitor` (pure
 ``/freefall/state`` and the release commands are also decoded for the checks, in the same handler and in the
 same order as they are written, so a replay of the bag sees exactly what the node saw. The states are decoded
 by rosbags, as a replay decodes them (2.4x faster than rclpy's decode, which builds its message objects field
-by field: 20 against 48 us a state). The executor runs the timers and the record service; they and the intake
-take turns under one lock.
+by field: 20 against 48 us a state). The intake's thread also runs the periodic work (the 10 Hz indication and
+watchdog, the diagnostics); the executor runs the services, and takes turns with the intake under one lock.
 """
 
 from __future__ import annotations
 
 import threading
 import time
-from collections.abc import Callable
 from datetime import UTC, datetime
 from pathlib import Path
 from typing import Any
 
 from builtin_interfaces.msg import Time
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
-from rclpy.clock import Clock as RosClock
-from rclpy.clock import ClockType
 from rclpy.duration import Duration
 from rclpy.node import Node
 from rclpy.publisher import Publisher
@@ -86,6 +83,7 @@ RECORDED_TOPICS = {
 }
 OWN_TOPICS = frozenset({names.LOCK_EVENTS, names.REPORT, names.INDICATION})  # only this node publishes them
 INDICATION_PERIOD = 0.1  # s (10 Hz), plus at every change; the watchdog looks at the sim at the same period
+DIAGNOSTICS_PERIOD = 1.0  # s, and at every change of the watchdog's verdict
 CLOCK_JUMP = 1_000_000_000  # ns: the ROS clock going back by more than this is a restarted sim's time
 INFINITE_NS = 9_223_372_036_854_775_807  # rmw's infinite duration
 # Reader history per topic: a fast-mode sim outruns this Python node in bursts (and the machine may be busy);
@@ -93,9 +91,9 @@ INFINITE_NS = 9_223_372_036_854_775_807  # rmw's infinite duration
 # the sim's writers (freefall_common.ros.TICK_HISTORY_DEPTH, which a client keeps): a fast sim keeps within
 # fast_max_lead of this monitor, so its backlog stays far below either depth.
 SUBSCRIPTION_DEPTH = 10_000
-# The executor (timers, services, and rclpy's own /clock reader under sim time) wakes at most this often (s):
-# /clock comes once a tick, 1-3 kHz in fast mode, and each wake-up cost 0.1-0.2 ms of Python; its reader keeps
-# only the newest, and the timers (10 Hz) and services can wait this long.
+# The executor (services, and rclpy's own /clock reader under sim time) wakes at most this often (s): /clock comes
+# once a tick, 1-3 kHz in fast mode, and each wake-up cost 0.1-0.2 ms of Python; its reader keeps only the newest,
+# and the services can wait this long.
 EXECUTOR_WAKE_INTERVAL = 0.005
 
 
@@ -187,33 +185,26 @@ class MonitorNode(Node):
         self._report_pub = self.create_publisher(ExtensionReport, names.REPORT, LATCHED)
         self._indication_pub = self.create_publisher(GearIndication, names.INDICATION, LATCHED_STATE)
         self._diag_pub = self.create_publisher(DiagnosticArray, names.DIAGNOSTICS, 10)
-        # the intake's thread and the executor's (timers, the record service) take turns under this lock
+        # the intake's thread and the executor's (the record service) take turns under this lock
         self._lock = threading.RLock()
+        # the executor raises what ended the intake's thread (the node then stops, saying why)
+        intake_failed = self.create_guard_condition(lambda: self._intake.check())
         # what this node publishes is recorded as it publishes it
         taken = [(topic, msg_class) for topic, msg_class in RECORDED_TOPICS.items() if topic not in OWN_TOPICS]
-        self._intake = Intake(self, taken, SUBSCRIPTION_DEPTH, self._on_message, self._lock)
+        self._intake = Intake(
+            self, taken, SUBSCRIPTION_DEPTH, self._on_message, self._lock, on_failure=intake_failed.trigger
+        )
         self.create_service(Record, names.RECORD, self._on_record)
-        # Timers on the wall clock: under sim time a ROS-clock timer would race in fast mode and stop in lockstep.
-        wall = RosClock(clock_type=ClockType.STEADY_TIME)
-        # one timer for both (every wake-up of the executor rebuilds its wait set)
-        self.create_timer(INDICATION_PERIOD, self._under_lock(self._on_period), clock=wall)
-        self.create_timer(1.0, self._under_lock(self._publish_diagnostics), clock=wall)
+        # The periodic work runs on the intake's thread (it wakes for the states anyway), on the monotonic clock:
+        # under sim time a ROS-clock timer would race in fast mode and stop in lockstep.
+        self._intake.every(INDICATION_PERIOD, self._on_period)
+        self._intake.every(DIAGNOSTICS_PERIOD, self._publish_diagnostics)
         if record_at_start:
             try:
                 self.start_recording(None)
             except (OSError, RecorderError) as err:
                 raise StartupError(f"parameter bag_dir = {str(self.bag_dir)!r}: cannot record there ({err})") from None
         self._intake.start()
-
-    def _under_lock(self, callback: Callable[[], None]) -> Callable[[], None]:
-        """``callback`` run by the executor: in turn with the intake, whose failure it raises in this thread."""
-
-        def locked() -> None:
-            self._intake.check()
-            with self._lock:
-                callback()
-
-        return locked
 
     # ----- parameters -----------------------------------------------------------------------------
     def _declare_limits(self) -> dict[str, GearLimits]:

@@ -3,6 +3,7 @@
 ``python lifecycle_node.py idle``: a node that prints "spinning" from its first callback and then has nothing
 to do; its executor would wait an hour between spins, so only the stop request can end the spin in time.
 ``python lifecycle_node.py raise``: a node whose timer raises ValueError("boom").
+``python lifecycle_node.py monitor --ros-args ...``: freefall_monitor, its message handler raising.
 """
 
 import sys
@@ -35,7 +36,18 @@ class Raises(Node):
         raise ValueError("boom")
 
 
+def failing_monitor() -> Node:
+    """The monitor, its handler of every taken message raising."""
+    from freefall_monitor.monitor_node import MonitorNode
+
+    def fail(self: MonitorNode, topic: str, data: bytes, sent_ns: int) -> None:
+        raise ValueError(f"cannot handle {topic}")
+
+    MonitorNode._on_message = fail  # type: ignore[method-assign]
+    return MonitorNode()
+
+
 if __name__ == "__main__":
     ros.NODE_SPIN_PERIOD = 3600.0  # s: a spin that waited for its timeout would outlast any test
-    make = {"idle": Idle, "raise": Raises}[sys.argv[1]]
+    make = {"idle": Idle, "raise": Raises, "monitor": failing_monitor}[sys.argv[1]]
     sys.exit(ros.run_node(make, "lifecycle", sys.argv[2:]))
