@@ -258,7 +258,7 @@ def test_the_bench_latency_baseline_answers_a_release_at_once(node_process, ros_
         client.wait_for_sim(30)
         assert client.reset().success
         client.wait_for(lambda: client.latest().gears[0].phase == 0, 5, "an up-locked state after the reset")
-        mark = len(client.snapshot())
+        mark = client.state_count()
         client.release(["nose_gear"])
         moving = client.wait_for_state(lambda s: s.gears[0].phase == 1, 5, "IN_TRANSIT", after=mark)
         assert [g.phase for g in moving.gears[1:]] == [0, 0]  # only the gear released moves

@@ -261,7 +261,7 @@ def test_uplock_jam_holds_only_that_gear_and_reset_clears_it(start_sim):
     assert gear(state, "nose_gear").phase == UPLOCKED and gear(state, "nose_gear").angle == 0.0
     assert gear(state, "nose_gear").uplock_sensor  # the jammed uplock is still made
     assert list(state.active_faults) == [FaultCommand.UPLOCK_JAM]
-    mark = len(client.snapshot())
+    mark = client.state_count()
     assert client.reset().success
     after = client.wait_for_state(
         lambda s: all(g.phase == UPLOCKED for g in s.gears) and not s.active_faults, 10, "reset state", after=mark
@@ -469,7 +469,7 @@ def test_fuzzed_commands_neither_crash_nor_corrupt_the_node(start_sim):
     )
     # after a reset the node still flies a nominal extension exactly
     assert client.reset().success
-    reset_mark = len(client.snapshot())
+    reset_mark = client.state_count()
     client.set_flight_condition(
         true_airspeed=90.0,
         pressure_altitude=1524.0,
@@ -539,7 +539,7 @@ def test_a_solver_failure_stops_the_stepping_with_an_error_naming_it_and_a_reset
         assert handle.node.context.ok()  # the node itself stays up
         del node.core.simulation._step
         assert client.reset().success
-        mark = len(client.snapshot())
+        mark = client.state_count()
         client.release()
         locked = client.wait_for_state(all_locked, 60, "a whole extension after the reset", after=mark)
         assert gear(locked, "nose_gear").extension_time == offline()["nose_gear"]

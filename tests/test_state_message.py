@@ -1,5 +1,6 @@
 """``/freefall/state`` as the sim encodes it (rosbags' classes and encoder): rclpy decodes it into the core's
-state at that tick, field for field."""
+state at that tick, field for field; the rig's client keeps the states as those bytes and builds each once, when
+it is first read."""
 
 import pytest
 from builtin_interfaces.msg import Time
@@ -10,6 +11,7 @@ from freefall_common.flight import FIELD_NAMES
 from freefall_common.gears import GEAR_IDS
 from freefall_common.ros import time_msg
 from freefall_interfaces.msg import RigState
+from freefall_rig.client import KeptMessages
 from freefall_sim.messages import FRAME, encode_state, rig_state
 from freefall_sim.model import Phase, load_nominal
 from freefall_sim.rig_core import RigCore, SetFlightCondition, validate_fault
@@ -88,3 +90,32 @@ def test_strings_of_any_length_keep_the_encoding_aligned(session):
     assert state.session_id == session
     assert [g.angle for g in state.gears] == [o.angle for o in core.outputs()]
     assert state.hydraulics.fluid_density == core.simulation.system.fluid.density
+
+
+def test_the_client_builds_a_kept_state_once_and_only_when_it_is_read(monkeypatch):
+    import rclpy.serialization
+
+    core, encoded = RigCore(load_nominal(), 0.01), []
+    for _ in range(4):
+        core.tick()
+        encoded.append(encode_state(rig_state(core, core.outputs(), time_msg(core.time), "s", {})))
+    built = []
+
+    def counting(data, msg_type):
+        built.append(data)
+        return deserialize_message(data, msg_type)
+
+    monkeypatch.setattr(rclpy.serialization, "deserialize_message", counting)
+    kept = KeptMessages(RigState)
+    kept.extend(encoded[:3])
+    kept.extend(encoded[3:])
+    assert len(kept) == 4 and built == []  # kept, counted, not built
+    last = kept[-1]
+    assert built == [encoded[3]]
+    assert (last.header.stamp.sec, last.header.stamp.nanosec) == (0, 40_000_000)  # the 4th tick's state
+    assert kept[3] is last and built == [encoded[3]]  # the same object, not built again
+    assert [s.header.stamp.nanosec for s in kept[1:3]] == [20_000_000, 30_000_000]
+    assert [s.header.stamp.nanosec for s in kept] == [10_000_000, 20_000_000, 30_000_000, 40_000_000]
+    assert len(built) == 4  # each built once, whatever read it
+    with pytest.raises(IndexError, match="message 4: 4 kept"):
+        kept[4]

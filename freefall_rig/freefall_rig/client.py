@@ -2,7 +2,8 @@
 
 :class:`RigClient` runs its own rclpy context on a given domain, keeps every ``RigState`` (and diagnostics,
 indications, lock events, reports) it receives, taken by a reader thread off rclpy's executor (a fast sim sends
-states and ``/clock`` at 1-3 kHz), and publishes commands; an executor thread serves its service calls. A command
+states and ``/clock`` at 1-3 kHz; the states are kept as CDR bytes and each is built the first time it is read),
+and publishes commands; an executor thread serves its service calls. A command
 can carry a stamp (``at=``, seconds of sim time in fast/lockstep mode) so that the sim node applies it exactly at
 that time, whatever the wall-clock timing of the publisher.
 """
@@ -12,8 +13,8 @@ from __future__ import annotations
 import threading
 import time
 from collections import deque
-from collections.abc import Callable, Sequence
-from typing import TYPE_CHECKING
+from collections.abc import Callable, Iterator, Sequence
+from typing import TYPE_CHECKING, overload
 
 from freefall_common import names
 from freefall_common.flight import FIELD_NAMES, FlightConditionError
@@ -36,6 +37,48 @@ HEARTBEATS_KEPT = 100
 def stamp_seconds(stamp: Stamp) -> float:
     """A message stamp in seconds."""
     return seconds(stamp)
+
+
+class KeptMessages(Sequence):
+    """Messages of one type kept as CDR bytes, each deserialized the first time it is read (and kept so: the same
+    object at every read). A fast sim sends ~2000 states a second; building each as rclpy does when it takes them
+    cost the client ~40 % of a core, which the monitor and the sim lacked, though a run reads few of them."""
+
+    def __init__(self, msg_type: type) -> None:
+        self._type = msg_type
+        self._raw: list[bytes] = []  # extended by the reader's thread only
+        self._built: dict[int, object] = {}
+
+    def extend(self, raw: Sequence[bytes]) -> None:
+        """Keep more messages (CDR bytes), in the order received."""
+        self._raw.extend(raw)
+
+    def __len__(self) -> int:
+        return len(self._raw)
+
+    @overload
+    def __getitem__(self, index: int) -> object: ...
+
+    @overload
+    def __getitem__(self, index: slice) -> list[object]: ...
+
+    def __getitem__(self, index: int | slice) -> object | list[object]:
+        if isinstance(index, slice):
+            return [self[k] for k in range(*index.indices(len(self._raw)))]
+        if index < 0:
+            index += len(self._raw)
+        if not 0 <= index < len(self._raw):
+            raise IndexError(f"message {index}: {len(self._raw)} kept")
+        built = self._built.get(index)
+        if built is None:
+            from rclpy.serialization import deserialize_message
+
+            # setdefault: two threads building the same message both get the one kept
+            built = self._built.setdefault(index, deserialize_message(self._raw[index], self._type))
+        return built
+
+    def __iter__(self) -> Iterator[object]:
+        return (self[k] for k in range(len(self._raw)))
 
 
 class RigClient:
@@ -64,7 +107,7 @@ class RigClient:
         )
 
         self._lock = threading.Lock()
-        self.states: list = []
+        self.states = KeptMessages(RigState)
         self.state_arrivals: list[float] = []  # time.monotonic() at which each state arrived
         self.diagnostics: list = []
         self.indications: list = []
@@ -104,7 +147,7 @@ class RigClient:
         }
         self._reader = Reader(node, self._keep, name="freefall-client-reader")
         for msg_type, topic, qos, store in (
-            (RigState, names.RIG_STATE, TICK_HISTORY_DEPTH, self.states),
+            (RigState, names.RIG_STATE, TICK_HISTORY_DEPTH, self.states),  # raw: see KeptMessages
             (DiagnosticArray, names.DIAGNOSTICS, depth, self.diagnostics),
             (GearIndication, names.INDICATION, kept, self.indications),
             (LockEvent, names.LOCK_EVENTS, depth, self.lock_events),
@@ -112,7 +155,7 @@ class RigClient:
             (SimHeartbeat, names.HEARTBEAT, HEARTBEATS_KEPT, self.heartbeats),
             (Clock, names.CLOCK, 1, None),
         ):
-            self._reader.subscribe(msg_type, topic, qos)
+            self._reader.subscribe(msg_type, topic, qos, raw=topic == names.RIG_STATE)
             if store is not None:
                 self._stores[topic] = store
         self._reader.start()
@@ -175,12 +218,13 @@ class RigClient:
 
         def look() -> bool:
             with self._lock:
-                fresh = self.states[looked[0] :]
-            for state in fresh:
+                kept = len(self.states)
+            while looked[0] < kept:  # built here, on the caller's thread: the reader's thread goes on taking
+                state = self.states[looked[0]]
                 if predicate(state):
                     found.append(state)
                     return True
-            looked[0] += len(fresh)
+                looked[0] += 1
             return False
 
         self.wait_for(look, timeout, what)
@@ -198,21 +242,29 @@ class RigClient:
     def latest(self) -> RigState | None:
         """The last RigState received (None before the first)."""
         with self._lock:
-            return self.states[-1] if self.states else None
+            kept = len(self.states)
+        return self.states[kept - 1] if kept else None  # type: ignore[return-value]
+
+    def state_count(self) -> int:
+        """How many RigStates were received so far (without building them: a mark for ``after=``)."""
+        with self._lock:
+            return len(self.states)
 
     def arrival(self, state: object, after: int = 0) -> float:
         """``time.monotonic()`` at which the client's reader took ``state``, one of the kept states (looked up
         from index ``after``): when it came, however late a busy caller looked at it."""
         with self._lock:
-            for index in range(after, len(self.states)):
-                if self.states[index] is state:
-                    return self.state_arrivals[index]
+            kept = len(self.states)
+        for index in range(after, kept):
+            if self.states[index] is state:
+                return self.state_arrivals[index]
         raise ValueError("arrival: the state is not one this client kept")
 
     def snapshot(self) -> list:
         """A copy of every RigState received so far."""
         with self._lock:
-            return list(self.states)
+            kept = len(self.states)
+        return self.states[:kept]
 
     def diagnostic_value(self, key: str) -> float | None:
         """The newest value of ``key`` in any /diagnostics status received (None before there is one)."""

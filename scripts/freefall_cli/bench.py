@@ -180,7 +180,7 @@ def _release_latencies(client: RigClient, count: int) -> list[float]:
     for _ in range(count):
         client.reset()
         time.sleep(rng.uniform(0.02, 0.03))  # a release arrives at any phase of the tick, not right after one
-        mark = len(client.snapshot())
+        mark = client.state_count()
         sent = time.monotonic()
         client.release(["nose_gear"])
         moving = client.wait_for_state(lambda s: s.gears[0].phase == 1, 5, "IN_TRANSIT", after=mark)
