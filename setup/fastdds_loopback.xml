@@ -44,12 +44,22 @@
         </defaultUnicastLocatorList>
       </rtps>
     </participant>
-    <!-- Writers announce their history every 0.1 s (default 3 s), so a reader asks for a lost sample while the
-         writer still holds it: freefall_sim's fast mode publishes ~1 kHz. -->
+    <!-- A writer with samples not yet acknowledged announces its history every 20 ms (default 3 s), and a reader
+         answers 1 ms after (default 5 ms): a reader asks for a lost sample while the writer still holds it
+         (freefall_sim's fast mode publishes ~2 kHz), and a writer learns within ~22 ms that its readers have what
+         it sent. The rig's client waits for that before it resumes, steps or resets the sim (so that the commands
+         sent before are applied first): with a 0.1 s period each such wait took 106 ms. The cost: an announcement
+         and an answer per writer and reader every 20 ms while samples flow; the monitor's CPU at 100 Hz stayed
+         within the spread of its runs (7.4-10.1 % of a core before and after, 2 runs each). -->
     <data_writer profile_name="freefall_writer" is_default_profile="true">
       <times>
-        <heartbeatPeriod><sec>0</sec><nanosec>100000000</nanosec></heartbeatPeriod>
+        <heartbeatPeriod><sec>0</sec><nanosec>20000000</nanosec></heartbeatPeriod>
       </times>
     </data_writer>
+    <data_reader profile_name="freefall_reader" is_default_profile="true">
+      <times>
+        <heartbeatResponseDelay><sec>0</sec><nanosec>1000000</nanosec></heartbeatResponseDelay>
+      </times>
+    </data_reader>
   </profiles>
 </dds>

@@ -424,7 +424,8 @@ def bench_monitor(repeat: int) -> dict:
     recorded = min(run["recorded_states"] / run["ticks"] for run in runs)
     print(
         f"  fast mode with the monitor recording: {fast['simulated_s']:.2f} s simulated in {fast['wall_s']:.2f} s "
-        f"wall = {fast['sim_seconds_per_wall_second']:.1f} sim s per wall s (median of {repeat}); "
+        f"wall = {fast['sim_seconds_per_wall_second']:.1f} sim s per wall s (median of {repeat}; the resume, until "
+        f"the sim had the release: {fast['resume_s'] * 1000:.0f} ms); "
         f"{fast['recorded_states']} states recorded of {fast['ticks']} ticks"
     )
     floor = _transport_floor(2, repeat)
@@ -503,8 +504,9 @@ def _transport_floor(readers: int, repeat: int, ticks: int = FLOOR_TICKS) -> dic
 
 def _fast_recording() -> dict:
     """Both nodes in fast mode, the monitor recording: one extension's sim seconds per wall second (from the
-    sim resuming with the release to the monitor's report), and how many of the sim's ticks the bag holds
-    (every one, from the first tick to the report). The bag is removed."""
+    sim resuming with the release to the monitor's report; the resume, in it, waits until the sim has the
+    release), and how many of the sim's ticks the bag holds (every one, from the first tick to the report).
+    The bag is removed."""
     import shutil
     import tempfile
     import time
@@ -524,6 +526,7 @@ def _fast_recording() -> dict:
             rig.release(at=released_at)
             began = time.monotonic()
             rig.resume()
+            resumed = time.monotonic()
             report = rig.wait_report()
             wall = time.monotonic() - began
             locked_at = max(stamp_seconds(event.lock_time) for event in report.events)
@@ -535,6 +538,7 @@ def _fast_recording() -> dict:
     return {
         "simulated_s": locked_at - released_at,
         "wall_s": wall,
+        "resume_s": resumed - began,
         "sim_seconds_per_wall_second": (locked_at - released_at) / wall,
         "recorded_states": len(set(stamps)),
         "ticks": ticks,
