@@ -74,6 +74,22 @@ def test_a_bad_parameter_file_is_refused_naming_the_file(tmp_path, content, word
 
 
 @pytest.mark.unit
+@pytest.mark.parametrize(
+    ("argv", "words"),
+    [
+        (["model", "--repeat", "0"], ["--repeat 0", ">= 1"]),
+        (["model", "--min-seconds", "-1"], ["--min-seconds -1", "[0, 600]"]),
+        (["soak", "--minutes", "0"], ["--minutes 0", "[0.05, 1440]"]),
+        (["sweep", "--cases", "5"], ["--cases 5", "10..1000000"]),
+        (["node", "--load", "99"], ["--load 99", "0..64"]),
+    ],
+    ids=["repeat", "min-seconds", "minutes", "cases", "load"],
+)
+def test_bench_refuses_options_out_of_range(argv, words):
+    refused(freefall("bench", *argv), *words)
+
+
+@pytest.mark.unit
 def test_sweep_and_optimize_refuse_inconsistent_parameters(tmp_path):
     refused(
         freefall("sweep", "--grid", "airspeed=0:100:2", "--set", "nose_gear.actuator_rod_diameter=0.09"),

@@ -18,7 +18,7 @@ def bench(*argv: str) -> dict:
 
 
 def test_bench_model_measures_every_solver_on_the_same_extension():
-    figures = bench("model")
+    figures = bench("model", "--min-seconds", "0")
     for case in ("nominal (20 C)", "cold fluid (-40 C)"):
         solvers = figures["cases"][case]
         assert set(solvers) == {"Radau", "scipy-Radau", "RK45"}

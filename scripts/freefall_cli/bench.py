@@ -20,6 +20,13 @@ if TYPE_CHECKING:
     from freefall_rig.client import RigClient
     from freefall_rig.launching import DomainLease, NodeProcess
 
+# By default each line of ``bench model`` runs its extension for at least this long (s of wall time), however
+# many runs that takes: a compiled extension lasts 2-6 ms, and the median of 5 of them is whatever the machine
+# did in those 30 ms (the same tree gave 982x and 1585x nominal in runs seconds apart). This machine slows down
+# for 0.3-0.5 s at a time (a median of 20 runs fell from ~1600x to 1054-1285x in such spells); the median over
+# a second outlasts them.
+MODEL_MIN_SECONDS = 1.0
+
 
 def register(subparsers: argparse._SubParsersAction) -> None:
     """Add the subcommand."""
@@ -32,6 +39,12 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     p.add_argument("--repeat", type=int, default=5, help="runs per case (default 5)")
     p.add_argument("--minutes", type=float, default=10.0, help="soak: how long to cycle (default 10)")
     p.add_argument("--cases", type=int, default=1000, help="sweep: Latin-hypercube cases per way (default 1000)")
+    p.add_argument(
+        "--min-seconds",
+        type=float,
+        default=MODEL_MIN_SECONDS,
+        help=f"model: run each line at least this long, however many runs (default {MODEL_MIN_SECONDS:g} s)",
+    )
     p.add_argument("--json", action="store_true", help="print the figures as JSON")
     p.add_argument(
         "--load",
@@ -80,6 +93,10 @@ def run(args: argparse.Namespace) -> int:
         from freefall_cli.common import CliError
 
         raise CliError(f"--cases {args.cases}: allowed 10..1000000")
+    if not 0 <= args.min_seconds <= 600:
+        from freefall_cli.common import CliError
+
+        raise CliError(f"--min-seconds {args.min_seconds:g}: allowed [0, 600]")
     if not 0 <= args.load <= 64:
         from freefall_cli.common import CliError
 
@@ -92,6 +109,8 @@ def run(args: argparse.Namespace) -> int:
             figures = bench_soak(args.minutes)
         elif args.target == "sweep":
             figures = bench_sweep(args.cases)
+        elif args.target == "model":
+            figures = bench_model(args.repeat, args.min_seconds)
         else:
             figures = BENCHMARKS[args.target](args.repeat)
         figures["load_processes"] = args.load
@@ -101,19 +120,25 @@ def run(args: argparse.Namespace) -> int:
     return 0
 
 
-def bench_model(repeat: int) -> dict:
+def bench_model(repeat: int, min_seconds: float = MODEL_MIN_SECONDS) -> dict:
     """Wall time of one whole extension (all gears to down-lock) with the compiled stiff default solver, with
-    scipy's Radau and with a plain explicit RK45 (both on the same compiled equations), nominal and cold fluid."""
+    scipy's Radau and with a plain explicit RK45 (both on the same compiled equations), nominal and cold fluid:
+    the median of at least ``repeat`` runs and of ``min_seconds`` of them."""
+    import time
+
     from freefall_sim.model import load_nominal
     from freefall_sim.model.extension import run_extension
     from freefall_sim.model.simulation import DEFAULT_METHOD
 
     cases = {"nominal (20 C)": {}, "cold fluid (-40 C)": {"fluid.temperature": -40.0}}
     figures: dict = {"cases": {}}
-    print(f"freefall bench model: median of {repeat} runs per line (wall s; simulated s per wall s)")
+    print(
+        f"freefall bench model: median of at least {repeat} runs and {min_seconds:g} s of them per line "
+        "(wall s; simulated s per wall s)"
+    )
     print(
         f"{'case':<20} {'solver':<11} {'wall (s)':>9} {'sim (s)':>8} {'x real time':>12} {'steps':>6} "
-        f"{'vs RK45':>8}  nose time / KE"
+        f"{'runs':>5} {'vs RK45':>8}  nose time / KE"
     )
     for case, overrides in cases.items():
         params = load_nominal().with_values(overrides, "bench")
@@ -121,12 +146,15 @@ def bench_model(repeat: int) -> dict:
         rows = {}
         for method in (DEFAULT_METHOD, "scipy-Radau", "RK45"):
             run_extension(params, flight, method=method)  # warm-up: compiled code loaded, caches filled
-            runs = [run_extension(params, flight, method=method) for _ in range(repeat)]
+            runs, began = [], time.perf_counter()
+            while len(runs) < repeat or time.perf_counter() - began < min_seconds:
+                runs.append(run_extension(params, flight, method=method))
             wall = statistics.median(r.wall_time for r in runs)
             last = runs[-1]
             nose = last.gears["nose_gear"]
             rows[method] = {
                 "wall_time": wall,
+                "runs": len(runs),
                 "simulated_time": last.simulated_time,
                 "real_time_ratio": last.simulated_time / wall,
                 "solver_steps": last.solver_steps,
@@ -138,7 +166,8 @@ def bench_model(repeat: int) -> dict:
             row["speedup_vs_rk45"] = baseline / row["wall_time"]
             print(
                 f"{case:<20} {method:<11} {row['wall_time']:>9.4f} {row['simulated_time']:>8.2f} "
-                f"{row['real_time_ratio']:>11.1f}x {row['solver_steps']:>6d} {row['speedup_vs_rk45']:>7.2f}x  "
+                f"{row['real_time_ratio']:>11.1f}x {row['solver_steps']:>6d} "
+                f"{row['runs']:>5d} {row['speedup_vs_rk45']:>7.2f}x  "
                 f"{row['nose_extension_time']:.4f} s / {row['nose_kinetic_energy_at_lock']:.3f} J"
             )
         figures["cases"][case] = rows
