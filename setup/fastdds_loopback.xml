@@ -49,8 +49,8 @@
          (freefall_sim's fast mode publishes ~2 kHz), and a writer learns within ~22 ms that its readers have what
          it sent. The rig's client waits for that before it resumes, steps or resets the sim (so that the commands
          sent before are applied first): with a 0.1 s period each such wait took 106 ms. The cost: an announcement
-         and an answer per writer and reader every 20 ms while samples flow; the monitor's CPU at 100 Hz stayed
-         within the spread of its runs (7.4-10.1 % of a core before and after, 2 runs each). -->
+         and an answer per writer and reader every 20 ms while samples flow: at 100 Hz, 4 runs each alternating,
+         the monitor 7.6 -> 8.0 % of a core (mean), the sim 8.9 -> 8.9 %, the rig's client 3.9 -> 4.2 %. -->
     <data_writer profile_name="freefall_writer" is_default_profile="true">
       <times>
         <heartbeatPeriod><sec>0</sec><nanosec>20000000</nanosec></heartbeatPeriod>
