@@ -2,8 +2,11 @@
 asserted here)."""
 
 import json
+import shutil
 import subprocess
 import sys
+
+import pytest
 
 
 def bench(*argv: str) -> dict:
@@ -63,3 +66,19 @@ def test_the_transport_floor_sends_the_sims_tick_messages_and_its_readers_acknow
     floor = _transport_floor(readers=1, repeat=1, ticks=500)  # a short burst: the suite runs realtime rigs beside
     assert floor["all_acked"]  # every message of every tick reached the reader before the clock stopped
     assert floor["ticks_per_s"] > 0.0
+
+
+def test_a_benchmarks_node_logs_are_removed_after_it_and_kept_when_it_fails(capsys):
+    from freefall_cli.bench import node_logs
+
+    with node_logs() as done:
+        (done / "sim.log").write_text("ticking")
+    assert not done.exists()
+    with pytest.raises(TimeoutError), node_logs() as failed:
+        (failed / "sim.log").write_text("no state within 30 s")
+        raise TimeoutError("no RigState")
+    try:
+        assert (failed / "sim.log").read_text() == "no state within 30 s"
+        assert str(failed) in capsys.readouterr().err  # named, to be read
+    finally:
+        shutil.rmtree(failed, ignore_errors=True)

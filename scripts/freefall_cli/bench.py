@@ -71,6 +71,22 @@ def cpu_load(processes: int) -> Iterator[None]:
             hog.wait()
 
 
+@contextlib.contextmanager
+def node_logs() -> Iterator[Path]:
+    """A directory for a benchmark's node logs (and bag): removed when the block ends, kept and named on stderr
+    when it fails (``bench node`` left one in /tmp at every run)."""
+    import shutil
+    import tempfile
+
+    log_dir = Path(tempfile.mkdtemp(prefix="freefall-bench-"))
+    try:
+        yield log_dir
+    except BaseException:
+        print(f"freefall bench: the nodes' logs are kept in {log_dir}", file=sys.stderr)
+        raise
+    shutil.rmtree(log_dir, ignore_errors=True)
+
+
 def judged(name: str, value: float, target: float, at_least: bool = True, unit: str = "") -> dict:
     """A figure against its target (``at_least``: the figure must reach it, else stay below it), printed."""
     met = value >= target if at_least else value < target
@@ -260,9 +276,7 @@ def _bare_thread(ticks: int) -> subprocess.Popen:
 def bench_node(repeat: int) -> dict:
     """freefall_sim at 100 Hz: realtime tick lateness, CPU share, command-to-effect latency (and the same
     measured against a node that answers at once: rclpy's floor); fast-mode speed."""
-    import tempfile
     import time
-    from pathlib import Path
 
     import psutil
 
@@ -270,10 +284,9 @@ def bench_node(repeat: int) -> dict:
     from freefall_rig.launching import lease_domain
 
     figures: dict = {}
-    log_dir = Path(tempfile.mkdtemp(prefix="freefall-bench-"))
     samples = max(repeat, 3) * 8
-    print(f"freefall bench node: freefall_sim at 100 Hz (logs in {log_dir})")
-    with lease_domain() as lease:
+    print("freefall bench node: freefall_sim at 100 Hz")
+    with node_logs() as log_dir, lease_domain() as lease:
         floor = _baseline_latencies(lease, log_dir, samples)
         proc, client = _start_sim("realtime", lease, log_dir)
         try:
@@ -414,8 +427,7 @@ def bench_monitor(repeat: int) -> dict:
         f"  rig recorder (0.5 s chunk flush) {writer_figures['rig_recorder_msgs_per_s']:,.0f} msg/s; plain rosbags "
         f"writer {writer_figures['plain_rosbags_writer_msgs_per_s']:,.0f} msg/s (ratio {writer_figures['ratio']:.2f})"
     )
-    log_dir = Path(tempfile.mkdtemp(prefix="freefall-bench-"))
-    with lease_domain() as lease:
+    with node_logs() as log_dir, lease_domain() as lease:
         monitor = NodeProcess(
             [executable("monitor"), "--ros-args", "-p", f"bag_dir:={log_dir}"],
             domain_id=lease.domain_id,
@@ -445,7 +457,6 @@ def bench_monitor(repeat: int) -> dict:
             client.close()
             sim.stop()
             monitor.stop()
-    shutil.rmtree(log_dir, ignore_errors=True)
     cpu = statistics.median(shares)
     print(f"  monitor at 100 Hz with recording: {cpu:.1f}% of one core (median over {repeat} {wall:.1f} s extensions)")
     runs = sorted((_fast_recording() for _ in range(repeat)), key=lambda run: run["sim_seconds_per_wall_second"])
@@ -491,17 +502,13 @@ def _transport_floor(readers: int, repeat: int, ticks: int = FLOOR_TICKS) -> dic
     (:mod:`freefall_cli.transport_floor`): the ticks per second rclpy and Fast DDS alone allow (median of
     ``repeat`` runs), and the sim seconds per wall second that makes at the default tick."""
     import os
-    import shutil
-    import tempfile
-    from pathlib import Path
 
     from freefall_cli.transport_floor import TICK_PERIOD
     from freefall_rig.launching import NodeProcess, lease_domain
 
     floor = [sys.executable, "-m", "freefall_cli.transport_floor"]
-    log_dir = Path(tempfile.mkdtemp(prefix="freefall-bench-"))
     runs = []
-    with lease_domain() as lease:
+    with node_logs() as log_dir, lease_domain() as lease:
         reader_procs = [
             NodeProcess([*floor, "read"], domain_id=lease.domain_id, log_path=log_dir / f"reader{k}.log").start()
             for k in range(readers)
@@ -521,7 +528,6 @@ def _transport_floor(readers: int, repeat: int, ticks: int = FLOOR_TICKS) -> dic
         finally:
             for proc in reader_procs:
                 proc.stop()
-    shutil.rmtree(log_dir, ignore_errors=True)
     ticks_per_s = statistics.median(run["ticks_per_s"] for run in runs)
     return {
         "readers": readers,
