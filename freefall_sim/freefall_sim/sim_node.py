@@ -197,6 +197,9 @@ class SimNode(Node):
         # the tick messages are published as CDR bytes (freefall_sim.cdr): rclpy's conversion of the markers
         # alone cost 200-370 us a drawing
         self._drawing, self._joint_states, self._sim_clock = GearDrawing(), JointStates(), SimClock()
+        # The first state encoded builds rosbags' typestore and generates its serializer (~0.25 s): now, not in
+        # the first tick (a realtime sim started 20-24 ticks behind, counted as overruns for the rest of its run).
+        encode_state(rig_state(self.core, self.core.outputs(), self._tick_stamp, self.session_id, {}))
         self._markers_due = 0  # ns of the rig's clock: the next gear markers are drawn at this stamp or after
         self._drawn_phases: tuple[Phase, ...] = ()  # each gear's phase as last drawn: a change is drawn at once
         self.create_subscription(ReleaseCommand, names.CMD_RELEASE, self._on_release, QOS_DEPTH)
