@@ -70,6 +70,76 @@ def test_messages_waiting_on_several_topics_are_handed_over_in_the_order_they_we
     assert received == sent
 
 
+def publish_every(publisher, period: float, count: int) -> threading.Thread:
+    """Publish ``count`` numbered Strings, one every ``period`` s, on a thread of their own (started)."""
+
+    def run() -> None:
+        for k in range(count):
+            publisher.publish(String(data=str(k)))
+            time.sleep(period)
+
+    thread = threading.Thread(target=run)
+    thread.start()
+    return thread
+
+
+def test_an_intake_that_rests_takes_a_steady_stream_in_few_wake_ups_and_keeps_its_periodic_times(nodes):
+    listener, talker = nodes
+    received: list[str] = []
+    periodic: list[float] = []
+    intake = Intake(
+        listener,
+        TOPICS[:1],
+        1000,
+        lambda _topic, data, _sent: received.append(deserialize_message(data, String).data),
+        threading.RLock(),
+        min_interval=0.1,
+    )
+    intake.every(0.02, lambda: periodic.append(time.monotonic()))
+    publisher = talker.create_publisher(String, TOPICS[0][0], 1000)
+    wait_until(lambda: publisher.get_subscription_count(), "match")
+    intake.start()
+    try:
+        sender = publish_every(publisher, 0.005, 100)  # 0.5 s or more of messages, 200 a second
+        sender.join()
+        wait_until(lambda: len(received) == 100, "every message")
+    finally:
+        intake.stop()
+    assert received == [str(k) for k in range(100)]
+    sent_for = periodic[-1] - periodic[0]
+    assert intake.wake_ups <= sent_for / 0.1 + 3, f"{intake.wake_ups} wake-ups in {sent_for:.2f} s"
+    # the periodic work ran on its own times while the intake rested (at 10 Hz it would have run once a rest)
+    assert len(periodic) >= 0.5 * sent_for / 0.02, f"{len(periodic)} periodic runs in {sent_for:.2f} s"
+
+
+def test_an_intake_that_rests_does_not_rest_while_behind_and_stops_in_the_middle_of_a_rest(nodes):
+    listener, talker = nodes
+    received: list[str] = []
+    intake = Intake(
+        listener,
+        TOPICS[:1],
+        1000,
+        lambda _topic, data, _sent: received.append(deserialize_message(data, String).data),
+        threading.RLock(),
+        min_interval=30.0,
+    )
+    publisher = talker.create_publisher(String, TOPICS[0][0], 1000)
+    wait_until(lambda: publisher.get_subscription_count(), "match")
+    backlog = 3 * TAKE_LIMIT - 1  # three wake-ups' worth, queued before the intake runs; it rests after the third
+    for k in range(backlog):
+        publisher.publish(String(data=str(k)))
+    assert publisher.wait_for_all_acked(Duration(seconds=10))
+    intake.start()
+    try:
+        wait_until(lambda: len(received) == backlog, "the backlog taken without a rest", timeout=10.0)
+    finally:
+        began = time.monotonic()
+        intake.stop()  # the intake now rests 30 s after its last wake-up
+        stopped_in = time.monotonic() - began
+    assert received == [str(k) for k in range(backlog)]
+    assert stopped_in < 5.0, f"stop() took {stopped_in:.1f} s"
+
+
 def test_periodic_work_runs_on_the_intakes_thread_under_its_lock_with_no_message_coming(nodes):
     listener, _ = nodes
     lock = threading.RLock()

@@ -10,6 +10,11 @@ rclpy's own ``wait_for_message`` waits with) and on each wake-up takes every wai
 executor, which rebuilds its wait set in Python each time (0.2-0.7 ms of CPU; the monitor's 10 Hz timers were
 2 % of a core).
 
+A wake-up costs 0.1-0.2 ms of CPU whatever it takes: after a few milliseconds asleep, rclpy, rcl and Fast DDS
+run from cold caches (one raw take costs 90-120 us after a 2 ms sleep, 8 us back to back). A reader that need
+not answer at once can rest ``min_interval`` s from one wake-up to the next and take what came meanwhile in one
+batch; it does not rest while it is behind (a topic gave :data:`TAKE_LIMIT` messages).
+
 The subscriptions have no QoS event handlers (the executor would wake for their events, and with the
 subscription outside its wait set it would wake in a loop): :meth:`Reader.unmatched` tells instead which
 topics have a publisher this node discovered but could not match (incompatible QoS).
@@ -77,16 +82,21 @@ class Reader:
         handle: Callable[[Batch], None],
         name: str = "freefall-reader",
         on_failure: Callable[[], None] | None = None,
+        min_interval: float = 0.0,
     ) -> None:
         """``on_failure``: called on the reader's thread when it ends with an exception (the owner then raises it
-        with :meth:`check`, e.g. by triggering a guard condition of its executor)."""
+        with :meth:`check`, e.g. by triggering a guard condition of its executor). ``min_interval``: at least this
+        long (s) from one wake-up that found messages to the next, unless behind; the periodic work keeps its
+        times meanwhile."""
         self._node, self._handle, self._on_failure = node, handle, on_failure
+        self._min_interval_ns = round(min_interval * 1e9)
         self._group = _NotByTheExecutor()
         self._subscriptions: list[tuple[str, Subscription]] = []
         self._periodic: list[_Periodic] = []
         self.failure: Exception | None = None  # what ended the thread, for the owner to raise
         self.wake_ups = 0  # wake-ups that found a message
         self._running = threading.Event()
+        self._stopping = threading.Event()  # set by stop(): ends a rest at once
         self._thread = threading.Thread(target=self._run, name=name, daemon=True)
 
     def subscribe(self, msg_class: type, topic: str, qos: QoSProfile | int, raw: bool = False) -> None:
@@ -115,6 +125,7 @@ class Reader:
     def stop(self) -> None:
         """Stop taking messages (returns once the thread is done; the subscriptions stay)."""
         self._running.clear()
+        self._stopping.set()
         if self._thread.is_alive():
             self._thread.join()
 
@@ -130,18 +141,33 @@ class Reader:
                     wait_set.add_subscription(subscription.handle)
                 wait_set.wait(self._wait_ns())
                 if wait_set.get_ready_entities("subscription"):
+                    woke_ns = time.monotonic_ns()
                     self.wake_ups += 1
                     batch = [
                         (topic, taken) for topic, sub in self._subscriptions if (taken := take_waiting(sub, TAKE_LIMIT))
                     ]
                     if batch:
                         self._handle(batch)
-                for task in self._periodic:
-                    task.run_if_due(time.monotonic_ns())
+                    if self._min_interval_ns and all(len(taken) < TAKE_LIMIT for _, taken in batch):
+                        self._rest(woke_ns + self._min_interval_ns)
+                self._run_due()
         except Exception as err:  # noqa: BLE001 - any failure ends the thread and is raised by check()
             self.failure = err
             if self._on_failure is not None:
                 self._on_failure()
+
+    def _run_due(self) -> None:
+        """Run the periodic tasks that are due."""
+        for task in self._periodic:
+            task.run_if_due(time.monotonic_ns())
+
+    def _rest(self, until_ns: int) -> None:
+        """Sleep until ``until_ns`` (monotonic clock, ns) or stop(), running the periodic tasks that fall due."""
+        while (now_ns := time.monotonic_ns()) < until_ns:
+            due_ns = min([until_ns] + [task.due_ns for task in self._periodic])
+            if self._stopping.wait(max(0, due_ns - now_ns) / 1e9):
+                return
+            self._run_due()
 
     def _wait_ns(self) -> int:
         """How long the next wait may last (ns): until the next periodic task is due, at most STOP_POLL_NS."""

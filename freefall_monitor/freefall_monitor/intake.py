@@ -21,7 +21,7 @@ Handler = Callable[[str, bytes, int], None]  # (topic, CDR bytes, source timesta
 class Intake(Reader):
     """Raw subscriptions to ``topics`` of ``node``, served by a thread that calls ``handle(topic, data,
     sent_ns)`` for each message, in the order sent (each topic's own order kept), while holding ``lock``; its
-    periodic work holds it too."""
+    periodic work holds it too. ``min_interval``: as :class:`Reader`'s."""
 
     def __init__(
         self,
@@ -31,8 +31,11 @@ class Intake(Reader):
         handle: Handler,
         lock: threading.RLock,
         on_failure: Callable[[], None] | None = None,
+        min_interval: float = 0.0,
     ) -> None:
-        super().__init__(node, self._hand_over, name="freefall-intake", on_failure=on_failure)
+        super().__init__(
+            node, self._hand_over, name="freefall-intake", on_failure=on_failure, min_interval=min_interval
+        )
         self._message_handler, self._lock = handle, lock
         for topic, msg_class in topics:
             self.subscribe(msg_class, topic, depth, raw=True)

@@ -95,6 +95,12 @@ SUBSCRIPTION_DEPTH = 10_000
 # once a tick, 1-3 kHz in fast mode, and each wake-up cost 0.1-0.2 ms of Python; its reader keeps only the newest,
 # and the services can wait this long.
 EXECUTOR_WAKE_INTERVAL = 0.005
+# The intake wakes at most this often (s) and takes what came meanwhile in one batch (it does not rest while it is
+# behind): each wake-up costs 0.1-0.2 ms of CPU however few messages it takes, and a realtime sim sends its tick's
+# two messages 100 times a second. A lock event, a report or an indication change comes up to this long after
+# the state that caused it (half the indications' period); their stamps, and every time judged, are the states'.
+# Measured at 100 Hz with recording: 10.0-12.2 % of a core without the rest, 7.1-7.7 % with it.
+INTAKE_INTERVAL = 0.05
 
 
 def qos_of(profile: QoSProfile) -> dict[str, Any]:
@@ -192,7 +198,13 @@ class MonitorNode(Node):
         # what this node publishes is recorded as it publishes it
         taken = [(topic, msg_class) for topic, msg_class in RECORDED_TOPICS.items() if topic not in OWN_TOPICS]
         self._intake = Intake(
-            self, taken, SUBSCRIPTION_DEPTH, self._on_message, self._lock, on_failure=intake_failed.trigger
+            self,
+            taken,
+            SUBSCRIPTION_DEPTH,
+            self._on_message,
+            self._lock,
+            on_failure=intake_failed.trigger,
+            min_interval=INTAKE_INTERVAL,
         )
         self.create_service(Record, names.RECORD, self._on_record)
         # The periodic work runs on the intake's thread (it wakes for the states anyway), on the monotonic clock:
