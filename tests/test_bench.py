@@ -11,7 +11,7 @@ import pytest
 
 def bench(*argv: str) -> dict:
     result = subprocess.run(
-        [sys.executable, "-m", "freefall_cli", "bench", *argv, "--repeat", "1", "--cases", "40", "--json"],
+        [sys.executable, "-m", "freefall_cli", "bench", "--repeat", "1", "--cases", "40", "--json", *argv],
         capture_output=True,
         text=True,
         timeout=300,
@@ -31,9 +31,13 @@ def test_bench_model_measures_every_solver_on_the_same_extension():
 
 
 def test_bench_sweep_compares_serial_local_and_a_dask_cluster_on_the_same_cases():
-    figures = bench("sweep")
+    figures = bench("sweep", "--repeat", "3")
     assert {figures[way]["cases"] for way in ("serial", "parallel", "dask")} == {40}
     assert all(figures[way]["cases_per_second"] > 0 for way in ("serial", "parallel", "dask"))
+    # local and Dask measured --repeat times each, their medians compared; serial once, as the reference
+    assert [len(figures[way]["runs_cases_per_second"]) for way in ("serial", "parallel", "dask")] == [1, 3, 3]
+    for way in ("parallel", "dask"):
+        assert figures[way]["cases_per_second"] == sorted(figures[way]["runs_cases_per_second"])[1]
     share = figures["targets"]["dask_share_of_local"]
     assert share["value"] == figures["dask"]["cases_per_second"] / figures["parallel"]["cases_per_second"]
     assert share["met"] == (share["value"] >= 0.8)

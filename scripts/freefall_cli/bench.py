@@ -124,7 +124,7 @@ def run(args: argparse.Namespace) -> int:
         if args.target == "soak":
             figures = bench_soak(args.minutes)
         elif args.target == "sweep":
-            figures = bench_sweep(args.cases)
+            figures = bench_sweep(args.cases, args.repeat)
         elif args.target == "model":
             figures = bench_model(args.repeat, args.min_seconds)
         else:
@@ -580,9 +580,11 @@ def _fast_recording() -> dict:
     }
 
 
-def bench_sweep(count: int) -> dict:
-    """Cases per second of an envelope sweep on the same cases: serially, on the local cores, and on a Dask
-    cluster of as many single-threaded worker processes on loopback (TCP, started with the dask command)."""
+def bench_sweep(count: int, repeat: int) -> dict:
+    """Cases per second of an envelope sweep on the same cases: serially (once), on the local cores, and on a
+    Dask cluster of as many single-threaded worker processes on loopback (TCP, started with the dask command);
+    local and Dask ``repeat`` times each (local with no cluster running: an idle one takes ~15 % of a core), and
+    their medians compared."""
     import os
     import time
 
@@ -598,18 +600,30 @@ def bench_sweep(count: int) -> dict:
     print(f"freefall bench sweep: {count} Latin-hypercube cases over 5 axes")
     figures: dict = {}
 
+    walls: dict[str, list[float]] = {"serial": [], "parallel": [], "dask": []}
+
     def measure(label: str, workers: int, scheduler: str | None = None) -> None:
         began = time.perf_counter()
         run_sweep(points, workers=workers, scheduler=scheduler)
-        wall = time.perf_counter() - began
-        figures[label] = {"workers": workers, "cases": count, "wall_s": wall, "cases_per_second": count / wall}
-        row = figures[label]
-        print(f"  {label:<8} {workers} worker(s): {row['cases_per_second']:.1f} cases/s ({wall:.1f} s)")
+        walls[label].append(time.perf_counter() - began)
 
     measure("serial", 1)
-    measure("parallel", cores)
+    for _ in range(repeat):
+        measure("parallel", cores)
     with loopback_cluster(cores) as address:
-        measure("dask", cores, scheduler=address)
+        for _ in range(repeat):
+            measure("dask", cores, scheduler=address)
+    for label, workers in (("serial", 1), ("parallel", cores), ("dask", cores)):
+        wall = statistics.median(walls[label])
+        figures[label] = {
+            "workers": workers,
+            "cases": count,
+            "wall_s": wall,
+            "cases_per_second": count / wall,
+            "runs_cases_per_second": [count / w for w in walls[label]],
+        }
+        runs = ", ".join(f"{count / w:.1f}" for w in walls[label])
+        print(f"  {label:<8} {workers} worker(s): {count / wall:.1f} cases/s (median of {runs})")
     figures["speedup"] = figures["parallel"]["cases_per_second"] / figures["serial"]["cases_per_second"]
     figures["dask_share_of_local"] = figures["dask"]["cases_per_second"] / figures["parallel"]["cases_per_second"]
     per_minute = 60 * figures["parallel"]["cases_per_second"]
