@@ -10,6 +10,7 @@ import pytest
 import rclpy
 from rclpy.duration import Duration
 from rclpy.node import Node
+from rclpy.publisher import Publisher
 from rclpy.qos import QoSProfile, ReliabilityPolicy
 from rclpy.serialization import deserialize_message
 from std_msgs.msg import String
@@ -83,21 +84,28 @@ def publish_every(publisher, period: float, count: int) -> threading.Thread:
     return thread
 
 
-def test_an_intake_that_rests_takes_a_steady_stream_in_few_wake_ups_and_keeps_its_periodic_times(nodes):
+def resting_intake(nodes: tuple[Node, Node], min_interval: float) -> tuple[Intake, Publisher, list[str]]:
+    """An intake of the first topic that rests ``min_interval`` s, a publisher matched to it, and the list of
+    the texts the intake hands over."""
     listener, talker = nodes
     received: list[str] = []
-    periodic: list[float] = []
     intake = Intake(
         listener,
         TOPICS[:1],
         1000,
         lambda _topic, data, _sent: received.append(deserialize_message(data, String).data),
         threading.RLock(),
-        min_interval=0.1,
+        min_interval=min_interval,
     )
-    intake.every(0.02, lambda: periodic.append(time.monotonic()))
     publisher = talker.create_publisher(String, TOPICS[0][0], 1000)
     wait_until(lambda: publisher.get_subscription_count(), "match")
+    return intake, publisher, received
+
+
+def test_an_intake_that_rests_takes_a_steady_stream_in_few_wake_ups_and_keeps_its_periodic_times(nodes):
+    intake, publisher, received = resting_intake(nodes, 0.1)
+    periodic: list[float] = []
+    intake.every(0.02, lambda: periodic.append(time.monotonic()))
     intake.start()
     try:
         sender = publish_every(publisher, 0.005, 100)  # 0.5 s or more of messages, 200 a second
@@ -113,18 +121,7 @@ def test_an_intake_that_rests_takes_a_steady_stream_in_few_wake_ups_and_keeps_it
 
 
 def test_an_intake_that_rests_does_not_rest_while_behind_and_stops_in_the_middle_of_a_rest(nodes):
-    listener, talker = nodes
-    received: list[str] = []
-    intake = Intake(
-        listener,
-        TOPICS[:1],
-        1000,
-        lambda _topic, data, _sent: received.append(deserialize_message(data, String).data),
-        threading.RLock(),
-        min_interval=30.0,
-    )
-    publisher = talker.create_publisher(String, TOPICS[0][0], 1000)
-    wait_until(lambda: publisher.get_subscription_count(), "match")
+    intake, publisher, received = resting_intake(nodes, 30.0)
     backlog = 3 * TAKE_LIMIT - 1  # three wake-ups' worth, queued before the intake runs; it rests after the third
     for k in range(backlog):
         publisher.publish(String(data=str(k)))

@@ -99,7 +99,7 @@ EXECUTOR_WAKE_INTERVAL = 0.005
 # behind): each wake-up costs 0.1-0.2 ms of CPU however few messages it takes, and a realtime sim sends its tick's
 # two messages 100 times a second. A lock event, a report or an indication change comes up to this long after
 # the state that caused it (half the indications' period); their stamps, and every time judged, are the states'.
-# Measured at 100 Hz with recording: 10.0-12.2 % of a core without the rest, 7.1-7.7 % with it.
+# bench monitor (100 Hz with recording, median of 5 extensions): 11.7 % of a core without the rest, 7.4 % with it.
 INTAKE_INTERVAL = 0.05
 
 

@@ -12,7 +12,7 @@ import json
 import statistics
 import subprocess
 import sys
-from collections.abc import Iterator
+from collections.abc import Callable, Iterator
 from pathlib import Path
 from typing import TYPE_CHECKING
 
@@ -121,14 +121,7 @@ def run(args: argparse.Namespace) -> int:
     with contextlib.redirect_stdout(sys.stderr) if args.json else contextlib.nullcontext(), cpu_load(args.load):
         if args.load:
             print(f"with {args.load} busy process(es) beside it")
-        if args.target == "soak":
-            figures = bench_soak(args.minutes)
-        elif args.target == "sweep":
-            figures = bench_sweep(args.cases, args.repeat)
-        elif args.target == "model":
-            figures = bench_model(args.repeat, args.min_seconds)
-        else:
-            figures = BENCHMARKS[args.target](args.repeat)
+        figures = BENCHMARKS[args.target](args)
         figures["load_processes"] = args.load
     if args.json:
         json.dump(figures, sys.stdout, indent=2)
@@ -720,10 +713,11 @@ def bench_soak(minutes: float) -> dict:
     return figures
 
 
-BENCHMARKS = {
-    "model": bench_model,
-    "node": bench_node,
-    "monitor": bench_monitor,
-    "sweep": bench_sweep,
-    "soak": bench_soak,
+# Each benchmark, called with the command line's options.
+BENCHMARKS: dict[str, Callable[[argparse.Namespace], dict]] = {
+    "model": lambda args: bench_model(args.repeat, args.min_seconds),
+    "node": lambda args: bench_node(args.repeat),
+    "monitor": lambda args: bench_monitor(args.repeat),
+    "sweep": lambda args: bench_sweep(args.cases, args.repeat),
+    "soak": lambda args: bench_soak(args.minutes),
 }
