@@ -60,7 +60,7 @@ flock 9  # one setup at a time (parallel CI jobs, two shells)
 # Inputs of the build: when neither they nor the venv's interpreter changed, the rig is ready as it is.
 hash_inputs() {
   pip_hash=$(cat "$requirements" "$constraints" 2>/dev/null | hash_of)
-  src_hash=$( { echo "$pip_hash"; cd "$root" && find "${packages[@]}" setup/setup.sh setup/env.sh setup/fastdds_loopback.xml -type f \
+  src_hash=$( { echo "$pip_hash"; cd "$root" && find "${packages[@]}" setup/setup.sh setup/env.sh setup/fastdds_loopback.xml setup/dask.yaml -type f \
     ! -path '*/__pycache__/*' ! -name '*.pyc' -print0 | sort -z | xargs -0 sha256sum; } | hash_of)
 }
 hash_inputs
@@ -124,6 +124,9 @@ if [ "$(cat "$venv/.freefall-pip" 2>/dev/null)" != "$pip_hash" ]; then
     "$venv/bin/pip" install --no-input -r "$requirements" -c "$constraints"
   echo "$pip_hash" >"$venv/.freefall-pip"
 fi
+# The rig's Dask settings (setup/dask.yaml), where every dask process of this venv reads them first (a user's
+# ~/.config/dask and DASK_* variables override them).
+mkdir -p "$venv/etc/dask" && ln -sfn "$root/setup/dask.yaml" "$venv/etc/dask/freefall.yaml"
 
 # --- 4. CMake export repair -----------------------------------------------------------------
 # The Jazzy wheels' *__rosidl_generator_pyExport.cmake name the wheel builder's include paths; point them at

@@ -179,6 +179,7 @@ def test_actuator_sizing_meets_its_margin_and_sets_the_nominal_bores():
 def test_a_sweep_on_a_dask_cluster_started_from_the_command_line_gives_the_local_numbers():
     """A scheduler and two worker processes, started with the dask command as the README says, on loopback over
     TCP."""
+    import dask
     from dask.distributed import Client
 
     from freefall_studies.cluster import loopback_cluster
@@ -189,10 +190,34 @@ def test_a_sweep_on_a_dask_cluster_started_from_the_command_line_gives_the_local
         assert address.startswith("tcp://127.0.0.1:")
         with Client(address) as client:  # the preload loaded the compiled model before any task
             assert list(client.run(model_loaded).values()) == [True, True]
+            # and every process of the cluster runs on the rig's Dask settings (no 10 ms profiler)
+            profiler = "distributed.worker.profile.enabled"
+            assert list(client.run(dask.config.get, profiler).values()) == [False, False]
+            assert client.run_on_scheduler(dask.config.get, "distributed.admin.tick.interval") == "200ms"
         on_cluster = run_sweep(points, scheduler=address)
     local = run_sweep(points, workers=1)
     assert on_cluster.cases == local.cases  # every case, in order, bit for bit
     assert on_cluster.fingerprint == local.fingerprint
+
+
+def test_the_rigs_dask_settings_yield_to_a_users_own(tmp_path):
+    """The rig's settings sit where Dask looks first: a user's ~/.config/dask and DASK_* variables win."""
+    import os
+    import subprocess
+    import sys
+
+    ask = [sys.executable, "-c", "import dask; print(dask.config.get('distributed.admin.tick.interval'))"]
+
+    def tick_interval(**env: str) -> str:
+        clean = {k: v for k, v in os.environ.items() if not k.startswith("DASK_")}
+        return subprocess.run(ask, env={**clean, **env}, capture_output=True, text=True, check=True).stdout.strip()
+
+    home = tmp_path / "home"
+    assert tick_interval(HOME=str(home)) == "200ms"  # the rig's (Dask's own default is 20ms)
+    (home / ".config" / "dask").mkdir(parents=True)
+    (home / ".config" / "dask" / "mine.yaml").write_text("distributed:\n  admin:\n    tick:\n      interval: 50ms\n")
+    assert tick_interval(HOME=str(home)) == "50ms"
+    assert tick_interval(HOME=str(home), DASK_DISTRIBUTED__ADMIN__TICK__INTERVAL="70ms") == "70ms"
 
 
 def test_batches_cover_every_case_once_in_order():

@@ -576,7 +576,7 @@ def _fast_recording() -> dict:
 def bench_sweep(count: int, repeat: int) -> dict:
     """Cases per second of an envelope sweep on the same cases: serially (once), on the local cores, and on a
     Dask cluster of as many single-threaded worker processes on loopback (TCP, started with the dask command);
-    local and Dask ``repeat`` times each (local with no cluster running: an idle one takes ~15 % of a core), and
+    local and Dask ``repeat`` times each (local with no cluster running: an idle one takes 2-4 % of a core), and
     their medians compared."""
     import os
     import time
