@@ -1,7 +1,6 @@
 """The gear markers (``/freefall/markers``): drawn where the model says the gear and its actuator are, and
 recorded at their display rate."""
 
-import dataclasses
 import math
 
 import pytest
@@ -23,7 +22,7 @@ def distance(a, b) -> float:
 @pytest.mark.parametrize("alpha", [0.0, 0.4, 1.0, math.pi / 2])
 def test_markers_draw_each_leg_and_actuator_where_the_model_has_them(alpha):
     core = RigCore(load_nominal(), 0.01)
-    outputs = [dataclasses.replace(out, angle=alpha) for out in core.outputs()]  # drawn at the angle given
+    outputs = [out._replace(angle=alpha) for out in core.outputs()]  # drawn at the angle given
     stamp = Time(sec=12, nanosec=5)
     drawn = gear_markers(core, outputs, stamp)
     assert len(drawn.markers) == 3 * len(GEARS)
@@ -52,7 +51,7 @@ def test_a_drawing_redrawn_or_encoded_is_the_same_as_one_drawn_afresh():
     drawing = GearDrawing()
     phases = [Phase.UPLOCKED, Phase.IN_TRANSIT, Phase.DOWNLOCKED, Phase.IN_TRANSIT]
     for step, (alpha, phase) in enumerate(zip([0.0, 0.7, math.pi / 2, 0.2], phases)):
-        outputs = [dataclasses.replace(out, angle=alpha + 0.1 * i, phase=phase) for i, out in enumerate(core.outputs())]
+        outputs = [out._replace(angle=alpha + 0.1 * i, phase=phase) for i, out in enumerate(core.outputs())]
         stamp = Time(sec=step, nanosec=10 * step + 999_999_000 * (step % 2))
         # what the sim publishes: the bytes of the template, as rclpy decodes them
         published = deserialize_message(drawing.encode(core, outputs, stamp), MarkerArray)

@@ -1,6 +1,6 @@
-"""``/freefall/state`` as the sim encodes it (rosbags' classes and encoder): rclpy decodes it into the core's
-state at that tick, field for field; the rig's client keeps the states as those bytes and builds each once, when
-it is first read."""
+"""``/freefall/state`` as the sim encodes it (a template for each number of faults in force): rclpy decodes it
+into the core's state at that tick, field for field, through faults that come and go and a reset; the rig's
+client keeps the states as those bytes and builds each once, when it is first read."""
 
 import pytest
 from builtin_interfaces.msg import Time
@@ -12,34 +12,44 @@ from freefall_common.gears import GEAR_IDS
 from freefall_common.ros import time_msg
 from freefall_interfaces.msg import RigState
 from freefall_rig.client import KeptMessages
-from freefall_sim.messages import FRAME, encode_state, rig_state
+from freefall_sim.messages import FRAME, RigStates
 from freefall_sim.model import Phase, load_nominal
-from freefall_sim.rig_core import RigCore, SetFlightCondition, validate_fault
+from freefall_sim.rig_core import Reset, RigCore, SetFlightCondition, validate_fault
 
 CODE = {fault.name: fault.code for fault in FAULTS}
 
 
-def decoded(core: RigCore, release_stamps: dict[str, Time]) -> tuple[RigState, Time]:
-    stamp = time_msg(core.time)
-    data = encode_state(rig_state(core, core.outputs(), stamp, "a-session", release_stamps))
-    return deserialize_message(data, RigState), stamp
+def encoded(core: RigCore, session: str = "s") -> bytes:
+    return RigStates(session).encode(core, core.outputs(), time_msg(core.time), {})
 
 
 def test_the_encoded_state_is_the_core_at_that_tick_field_for_field():
-    core = RigCore(load_nominal(), 0.01)
+    core, states = RigCore(load_nominal(), 0.01), RigStates("a-session")
     core.submit(validate_fault("nose_gear", CODE["RESTRICTOR_CLOG"], 0.5))
     core.submit(validate_fault("right_main_gear", CODE["UPLOCK_JAM"], 0.0))
     core.submit(SetFlightCondition(core.flight.replaced({"roll": 0.05, "true_airspeed": 80.0})))
     core.tick()
     core.submit(core.validate_release(("nose_gear", "left_main_gear")))
     released = {g: time_msg(core.time) for g in ("nose_gear", "left_main_gear")}
+    # faults that come and go while the gears move: each set in force has a layout of its own
+    changes = {
+        150: validate_fault("left_main_gear", CODE["DOWNLOCK_SENSOR_FAIL"], 0.0),
+        300: validate_fault("", CODE["RESERVOIR_PRESSURE_LOSS"], 0.2),
+        450: validate_fault("left_main_gear", CODE["CLEAR_ALL"], 0.0),
+    }
     seen_locked = seen_moving = False
+    fault_sets, ticks = set(), 0
     while core.time < 20.0 and not seen_locked:
+        if ticks in changes:
+            core.submit(changes[ticks])
         core.tick()
-        state, stamp = decoded(core, released)
+        ticks += 1
+        stamp = time_msg(core.time)
+        state = deserialize_message(states.encode(core, core.outputs(), stamp, released), RigState)
         assert (state.header.stamp, state.header.frame_id) == (stamp, FRAME)
         assert (state.session_id, state.reset_count) == ("a-session", core.resets)
-        assert list(state.active_faults) == core.active_faults() and len(state.active_faults) == 2
+        assert list(state.active_faults) == core.active_faults()
+        fault_sets.add(tuple(state.active_faults))
         assert state.flight_condition.header.stamp == stamp
         assert [getattr(state.flight_condition, f) for f in FIELD_NAMES] == [
             getattr(core.flight, f) for f in FIELD_NAMES
@@ -76,8 +86,13 @@ def test_the_encoded_state_is_the_core_at_that_tick_field_for_field():
             assert (actuator.retract_line_flow, actuator.cavitating) == (out.retract_line_flow, out.cavitating)
             seen_moving |= out.phase == Phase.IN_TRANSIT
             seen_locked |= lock is not None and lock.kinetic_energy_at_lock > 0.0
-    assert seen_moving and seen_locked
+    assert seen_moving and seen_locked and len(fault_sets) == 4
     assert state.gears[GEAR_IDS.index("right_main_gear")].phase == Phase.UPLOCKED  # jammed and not released
+    core.submit(Reset())
+    core.tick()
+    state = deserialize_message(states.encode(core, core.outputs(), time_msg(core.time), {}), RigState)
+    assert (state.reset_count, list(state.active_faults)) == (1, [])
+    assert [g.phase for g in state.gears] == [Phase.UPLOCKED] * 3 and state.gears[0].release_time == Time()
 
 
 @pytest.mark.parametrize("session", ["", "x" * 64])
@@ -85,8 +100,7 @@ def test_strings_of_any_length_keep_the_encoding_aligned(session):
     """The CDR layout shifts with the strings' lengths (alignment of what follows them)."""
     core = RigCore(load_nominal(), 0.01)
     core.tick()
-    stamp = time_msg(core.time)
-    state = deserialize_message(encode_state(rig_state(core, core.outputs(), stamp, session, {})), RigState)
+    state = deserialize_message(encoded(core, session), RigState)
     assert state.session_id == session
     assert [g.angle for g in state.gears] == [o.angle for o in core.outputs()]
     assert state.hydraulics.fluid_density == core.simulation.system.fluid.density
@@ -95,10 +109,10 @@ def test_strings_of_any_length_keep_the_encoding_aligned(session):
 def test_the_client_builds_a_kept_state_once_and_only_when_it_is_read(monkeypatch):
     import rclpy.serialization
 
-    core, encoded = RigCore(load_nominal(), 0.01), []
+    core, states = RigCore(load_nominal(), 0.01), []
     for _ in range(4):
         core.tick()
-        encoded.append(encode_state(rig_state(core, core.outputs(), time_msg(core.time), "s", {})))
+        states.append(encoded(core))
     built = []
 
     def counting(data, msg_type):
@@ -107,13 +121,13 @@ def test_the_client_builds_a_kept_state_once_and_only_when_it_is_read(monkeypatc
 
     monkeypatch.setattr(rclpy.serialization, "deserialize_message", counting)
     kept = KeptMessages(RigState)
-    kept.extend(encoded[:3])
-    kept.extend(encoded[3:])
+    kept.extend(states[:3])
+    kept.extend(states[3:])
     assert len(kept) == 4 and built == []  # kept, counted, not built
     last = kept[-1]
-    assert built == [encoded[3]]
+    assert built == [states[3]]
     assert (last.header.stamp.sec, last.header.stamp.nanosec) == (0, 40_000_000)  # the 4th tick's state
-    assert kept[3] is last and built == [encoded[3]]  # the same object, not built again
+    assert kept[3] is last and built == [states[3]]  # the same object, not built again
     assert [s.header.stamp.nanosec for s in kept[1:3]] == [20_000_000, 30_000_000]
     assert [s.header.stamp.nanosec for s in kept] == [10_000_000, 20_000_000, 30_000_000, 40_000_000]
     assert len(built) == 4  # each built once, whatever read it

@@ -1,7 +1,6 @@
 """The tick messages the sim publishes as bytes (``freefall_sim.cdr``): each decodes as the message rclpy
 would have sent, and a template refuses a message it cannot encode."""
 
-import dataclasses
 import math
 
 import pytest
@@ -29,7 +28,7 @@ def wire(msg: object) -> object:
 def test_joint_states_encoded_are_the_message_and_follow_the_state(stamp):
     core = RigCore(load_nominal(), 0.01)
     outputs = [
-        dataclasses.replace(out, angle=0.3 * i, angular_velocity=-1.5 + i, actuator_torque=1e4 * (i - 1))
+        out._replace(angle=0.3 * i, angular_velocity=-1.5 + i, actuator_torque=1e4 * (i - 1))
         for i, out in enumerate(core.outputs())
     ]
     joints = JointStates()
@@ -68,6 +67,31 @@ def test_a_template_refuses_a_slot_its_fill_does_not_write():
         CdrTemplate(header, "iI", fill_sec_only)
     with pytest.raises(ValueError, match="allowed"):
         CdrTemplate(header, "q", fill_sec_only)
+
+
+@pytest.mark.parametrize("phase, up, down", [(0, False, False), (1, True, False), (2, False, True), (255, True, True)])
+def test_a_template_writes_one_byte_fields_between_wide_ones(phase, up, down):
+    from freefall_interfaces.msg import GearState
+
+    gear = GearState(gear_id="nose_gear")
+
+    def fill(values):
+        gear.phase, gear.angle = int(values[0]), values[1]
+        gear.uplock_sensor, gear.downlock_sensor = bool(values[2]), bool(values[3])
+        gear.release_time.sec = int(values[4])
+
+    template = CdrTemplate(gear, "Bd??i", fill)
+    decoded = deserialize_message(template.encode((phase, -0.25, up, down, 42)), GearState)
+    assert (decoded.phase, decoded.angle, decoded.uplock_sensor, decoded.downlock_sensor) == (phase, -0.25, up, down)
+    assert (decoded.gear_id, decoded.release_time.sec, decoded.kinetic_energy) == ("nose_gear", 42, 0.0)
+    with pytest.raises(ValueError, match="4 values for a template of 5 slots"):
+        template.encode((phase, -0.25, up, down))
+
+    def fill_no_phase(values):
+        gear.angle = values[1]
+
+    with pytest.raises(ValueError, match="slot 0"):
+        CdrTemplate(gear, "Bd", fill_no_phase)
 
 
 def test_a_template_writes_a_number_shared_by_several_fields_everywhere():

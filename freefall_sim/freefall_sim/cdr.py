@@ -4,12 +4,13 @@ rclpy publishes a message object by converting it, field by field, into its C tw
 the nine gear markers 200-370 us a publication on the 2-core machine (their every nested field, textures and
 meshes included, though empty), against 22-35 us as bytes from a template. Their layout never changes between
 ticks (the same strings, the same sequence lengths), only a few numbers do; a :class:`CdrTemplate` writes those
-into a copy of bytes rclpy serialized once, and rclpy publishes the bytes as they are (``Publisher.publish``
-takes bytes).
+between the constant bytes of a message rclpy serialized once, in one ``struct`` call, and rclpy publishes the
+bytes as they are (``Publisher.publish`` takes bytes).
 """
 
 from __future__ import annotations
 
+import operator
 import random
 import struct
 from collections.abc import Callable, Sequence
@@ -17,16 +18,22 @@ from collections.abc import Callable, Sequence
 from rclpy.serialization import deserialize_message, serialize_message
 
 Number = float | int
-# struct formats of the numbers a template writes: float64, float32, int32, uint32 (the CDR primitives used)
-FORMATS = frozenset("dfiI")
+# struct formats of the numbers a template writes: float64, float32, int32, uint32, and the one-byte uint8 and
+# bool (the CDR primitives used)
+WIDE_FORMATS = frozenset("dfiI")  # found by a sentinel value's encoding
+NARROW_FORMATS = frozenset("B?")  # one byte: found by the byte that changes when the slot's value does
+FORMATS = WIDE_FORMATS | NARROW_FORMATS
 ENDIANNESS = {b"\x00\x00": ">", b"\x00\x01": "<"}  # CDR encapsulation kind -> struct byte order
 
 
-def _sentinels(formats: Sequence[str], rng: random.Random) -> list[Number]:
-    """Distinct values, one for each format, whose encodings are unlikely to occur anywhere else in a message."""
+def _sentinels(formats: Sequence[str], rng: random.Random, narrow: int = 0) -> list[Number]:
+    """Distinct values, one for each format, whose encodings are unlikely to occur anywhere else in a message;
+    ``narrow`` for every one-byte slot."""
     values: list[Number] = []
     for fmt in formats:
-        if fmt == "d":
+        if fmt in NARROW_FORMATS:
+            values.append(bool(narrow) if fmt == "?" else narrow)
+        elif fmt == "d":
             values.append(rng.uniform(1e10, 1e11))
         elif fmt == "f":
             values.append(struct.unpack("f", struct.pack("f", rng.uniform(1e6, 1e7)))[0])  # exact in float32
@@ -42,11 +49,13 @@ class CdrTemplate:
     ``formats`` (struct format characters, see :data:`FORMATS`).
 
     ``fill(values)`` sets the message's changing fields from ``values``; everything else in ``msg`` (strings,
-    sequence lengths) must stay as it is. The slots are found by filling distinct sentinel values and finding
+    sequence lengths) must stay as it is. A wide slot is found by filling distinct sentinel values and finding
     their encodings in the serialized bytes (a number may sit in several places: a header shared by several
-    markers); the template then encodes a second set of values and refuses to be built unless rclpy decodes
-    them as it decodes its own serialization of the message filled with them. (Bytes are not compared: rclpy
-    leaves the CDR alignment padding as its buffer held it.)"""
+    markers), a one-byte slot (uint8, bool) by the byte that turns from 0 to 1 when its value does. The message
+    is then one struct: the constant bytes between the slots, and a number in each. The template encodes a
+    second set of values and refuses to be built unless rclpy decodes them as it decodes its own serialization
+    of the message filled with them. (Bytes are not compared: rclpy leaves the CDR alignment padding as its
+    buffer held it.)"""
 
     def __init__(self, msg: object, formats: Sequence[str], fill: Callable[[Sequence[Number]], None]) -> None:
         unknown = set(formats) - FORMATS
@@ -57,15 +66,19 @@ class CdrTemplate:
         fill(sentinels)
         data = serialize_message(msg)
         order = ENDIANNESS[data[:2]]
-        self._data = data
-        self._slots: list[tuple[struct.Struct, tuple[int, ...]]] = []
-        for fmt, value in zip(formats, sentinels):
-            packer = struct.Struct(order + fmt)
-            offsets = _find_all(data, packer.pack(value))
+        places: list[tuple[int, str, int]] = []  # (offset, format, slot)
+        for slot, (fmt, value) in enumerate(zip(formats, sentinels)):
+            if fmt in NARROW_FORMATS:
+                fill([1 if k == slot else v for k, v in enumerate(sentinels)])
+                offsets = _turned_on(data, serialize_message(msg))
+            else:
+                offsets = _find_all(data, struct.pack(order + fmt, value))
             if not offsets:
-                raise ValueError(f"slot {len(self._slots)} ({fmt}): its value is not in the serialized message")
-            self._slots.append((packer, offsets))
-        check = _sentinels(formats, rng)
+                raise ValueError(f"slot {slot} ({fmt}): its value is not in the serialized message")
+            places += [(offset, fmt, slot) for offset in offsets]
+        self._count = len(formats)
+        self._struct, self._pick, self._constants = _compiled(order, data, sorted(places), self._count)
+        check = _sentinels(formats, rng, narrow=1)
         fill(check)
         decoded = deserialize_message(self.encode(check), type(msg))
         if decoded != deserialize_message(serialize_message(msg), type(msg)):
@@ -73,11 +86,41 @@ class CdrTemplate:
 
     def encode(self, values: Sequence[Number]) -> bytes:
         """The message's CDR bytes with ``values`` in its slots (as ``formats`` ordered them)."""
-        data = bytearray(self._data)
-        for (packer, offsets), value in zip(self._slots, values, strict=True):
-            for offset in offsets:
-                packer.pack_into(data, offset, value)
-        return bytes(data)
+        if len(values) != self._count:
+            raise ValueError(f"{len(values)} values for a template of {self._count} slots")
+        return self._struct.pack(*self._pick((*values, *self._constants)))
+
+
+def _compiled(
+    order: str, data: bytes, places: list[tuple[int, str, int]], count: int
+) -> tuple[struct.Struct, Callable[[tuple], tuple], tuple[bytes, ...]]:
+    """One struct for the whole message: the bytes of ``data`` between the ``places`` (sorted by offset) as
+    constants, a number at each; and what picks, from the slots' ``count`` values followed by the constants,
+    the struct's arguments in order."""
+    layout, picks, constants, at = [], [], [], 0
+    for offset, fmt, slot in places:
+        if offset < at:
+            raise ValueError(f"slot {slot} ({fmt}): its value is found inside another slot's bytes")
+        if offset > at:
+            layout.append(f"{offset - at}s")
+            picks.append(count + len(constants))
+            constants.append(data[at:offset])
+        layout.append(fmt)
+        picks.append(slot)
+        at = offset + struct.calcsize(fmt)
+    if at < len(data):
+        layout.append(f"{len(data) - at}s")
+        picks.append(count + len(constants))
+        constants.append(data[at:])
+    # the 4-byte encapsulation header is always a constant, so there are at least two picks (a tuple)
+    return struct.Struct(order + "".join(layout)), operator.itemgetter(*picks), tuple(constants)
+
+
+def _turned_on(off: bytes, on: bytes) -> tuple[int, ...]:
+    """The offsets of the bytes that are 0 in ``off`` and 1 in ``on`` (a one-byte slot set from 0 to 1)."""
+    if len(off) != len(on):
+        return ()
+    return tuple(i for i, (a, b) in enumerate(zip(off, on)) if a == 0 and b == 1)
 
 
 def _find_all(data: bytes, pattern: bytes) -> tuple[int, ...]:

@@ -5,9 +5,7 @@ from __future__ import annotations
 import functools
 import math
 from collections.abc import Sequence
-from typing import Any
 
-import numpy as np
 from builtin_interfaces.msg import Time
 from diagnostic_msgs.msg import DiagnosticStatus, KeyValue
 from geometry_msgs.msg import Point
@@ -16,10 +14,11 @@ from sensor_msgs.msg import JointState
 from std_msgs.msg import ColorRGBA, Header
 from visualization_msgs.msg import Marker, MarkerArray
 
+from freefall_common.faults import FAULTS, Target
 from freefall_common.flight import FIELD_NAMES
 from freefall_common.gears import GEAR_IDS, GEARS, Gear, Phase, Swing
-from freefall_common.names import RIG_STATE, SIM_NODE, TOPIC_TYPES
-from freefall_common.typestore import rig_typestore
+from freefall_common.names import SIM_NODE
+from freefall_interfaces.msg import ActuatorHydraulics, GearState, RigState
 from freefall_sim.cdr import CdrTemplate
 from freefall_sim.model import GearOutputs
 from freefall_sim.rig_core import RigCore
@@ -38,89 +37,119 @@ PHASE_COLOURS = {
 ACTUATOR_COLOUR = ColorRGBA(r=0.95, g=0.75, b=0.1, a=1.0)
 
 
-RIG_STATE_TYPE = TOPIC_TYPES[RIG_STATE]
+# The numbers of a state, in order: the stamp (sec, nanosec; the header's and the flight condition's), for each
+# gear its GearState fields (release_time as sec, nanosec), the hydraulics, for each gear its actuator's
+# hydraulics, the flight condition's fields, the reset count and the codes of the faults in force.
+GEAR_STATE_FORMATS = "Bddd??ddddiIdd"
+ACTUATOR_FORMATS = "dddd?"
+STATE_FORMATS = (
+    "iI" + len(GEAR_IDS) * GEAR_STATE_FORMATS + "dddd" + len(GEAR_IDS) * ACTUATOR_FORMATS + len(FIELD_NAMES) * "d" + "I"
+)
+# how many faults can be in force at once: each code but CLEAR_ALL's
+MOST_FAULTS = sum(fault.target is not Target.CLEAR for fault in FAULTS)
 
 
-@functools.cache
-def _types() -> Any:
-    """The rosbags message classes of the rig's typestore (``freefall_common.typestore``), by ROS type name."""
-    return rig_typestore().types
+class RigStates:
+    """``/freefall/state``: the whole rig at a tick, as the CDR bytes of a ``freefall_interfaces/RigState``
+    (what the sim publishes). Every gear (when released, the stamp of the release in ``release_stamps``, its
+    peaks and, once locked, its solver-located lock), the hydraulics, the flight condition, the faults in force
+    and which run of the sim this is (``session_id``); :meth:`message` gives the same as a message.
 
+    A :class:`freefall_sim.cdr.CdrTemplate` for each number of faults in force (the length of ``active_faults``
+    shifts what follows it), all built here (~3-5 ms each), none while ticking: 13-16 us a tick, against ~79 us for
+    rosbags' classes and encoder and more for rclpy's (their constructors and the field-by-field conversion
+    to C)."""
 
-def rig_state(
-    core: RigCore, outputs: list[GearOutputs], stamp: Time, session_id: str, release_stamps: dict[str, Time]
-) -> Any:
-    """The whole rig now: every gear (when released, the stamp of the release in ``release_stamps``, its peaks
-    and, once locked, its solver-located lock), the hydraulics, the flight condition, the faults in force and
-    which run of the sim this is; a rosbags RigState, which :func:`encode_state` turns into the CDR bytes the
-    sim publishes.
+    def __init__(self, session_id: str) -> None:
+        self.session_id = session_id
+        self._templates = [self._built(count) for count in range(MOST_FAULTS + 1)]
 
-    rosbags' classes and encoder, not rclpy's: a RigState built and published through rclpy's generated classes
-    cost ~67 us a tick in a warm process (their constructors and the field-by-field conversion to C), this
-    and :func:`encode_state` ~36 us."""
-    types = _types()
-    ros_time, gear_state = types["builtin_interfaces/msg/Time"], types["freefall_interfaces/msg/GearState"]
-    actuator_hydraulics = types["freefall_interfaces/msg/ActuatorHydraulics"]
-    now = ros_time(sec=stamp.sec, nanosec=stamp.nanosec)
-    never = ros_time(sec=0, nanosec=0)
-    system = core.simulation.system
-    fluid = system.fluid
-    gears = []
-    for g, o, h in zip(GEAR_IDS, outputs, core.simulation.histories):
-        released = release_stamps.get(g)
-        gears.append(
-            gear_state(
-                gear_id=g,
-                phase=int(o.phase),
-                angle=o.angle,
-                angular_velocity=o.angular_velocity,
-                kinetic_energy=o.kinetic_energy,
-                uplock_sensor=o.uplock_sensor,
-                downlock_sensor=o.downlock_sensor,
-                actuator_stroke=o.actuator_stroke,
-                actuator_force=o.actuator_force,
-                extension_time=h.lock.extension_time if h.lock else 0.0,
-                kinetic_energy_at_lock=h.lock.kinetic_energy_at_lock if h.lock else 0.0,
-                release_time=never if released is None else ros_time(sec=released.sec, nanosec=released.nanosec),
-                peak_angular_velocity=h.peak_angular_velocity,
-                peak_pressure=h.peak_pressure,
+    def encode(self, core: RigCore, outputs: list[GearOutputs], stamp: Time, release_stamps: dict[str, Time]) -> bytes:
+        """The state's CDR bytes."""
+        faults = core.active_faults()
+        return self._templates[len(faults)][1].encode(self._values(core, outputs, stamp, release_stamps) + faults)
+
+    def message(
+        self, core: RigCore, outputs: list[GearOutputs], stamp: Time, release_stamps: dict[str, Time]
+    ) -> RigState:
+        """The state as a message (the template's own object: copy it before the next call)."""
+        faults = core.active_faults()
+        msg = self._templates[len(faults)][0]
+        _fill_state(msg, self._values(core, outputs, stamp, release_stamps) + faults)
+        return msg
+
+    def _built(self, faults: int) -> tuple[RigState, CdrTemplate]:
+        """The message and template of a state with ``faults`` faults in force."""
+        msg = RigState(session_id=self.session_id, active_faults=[0] * faults)
+        msg.header.frame_id = FRAME
+        msg.gears = [GearState(gear_id=g) for g in GEAR_IDS]
+        msg.hydraulics.actuators = [ActuatorHydraulics(gear_id=g) for g in GEAR_IDS]
+        return msg, CdrTemplate(msg, STATE_FORMATS + "B" * faults, functools.partial(_fill_state, msg))
+
+    @staticmethod
+    def _values(core: RigCore, outputs: list[GearOutputs], stamp: Time, release_stamps: dict[str, Time]) -> list[float]:
+        """The state's numbers, in the order of :data:`STATE_FORMATS` (the fault codes not included)."""
+        values: list[float] = [stamp.sec, stamp.nanosec]
+        for g, o, h in zip(GEAR_IDS, outputs, core.simulation.histories):
+            lock, released = h.lock, release_stamps.get(g)
+            values += (
+                o.phase,
+                o.angle,
+                o.angular_velocity,
+                o.kinetic_energy,
+                o.uplock_sensor,
+                o.downlock_sensor,
+                o.actuator_stroke,
+                o.actuator_force,
+                lock.extension_time if lock else 0.0,
+                lock.kinetic_energy_at_lock if lock else 0.0,
+                released.sec if released else 0,
+                released.nanosec if released else 0,
+                h.peak_angular_velocity,
+                h.peak_pressure,
             )
-        )
-    hydraulics = types["freefall_interfaces/msg/HydraulicState"](
-        reservoir_pressure=system.reservoir_pressure,
-        fluid_temperature=fluid.temperature,
-        fluid_density=fluid.density,
-        fluid_viscosity=fluid.dynamic_viscosity,
-        actuators=[
-            actuator_hydraulics(
-                gear_id=g,
-                extend_chamber_pressure=o.extend_chamber_pressure,
-                retract_chamber_pressure=o.retract_chamber_pressure,
-                extend_line_flow=o.extend_line_flow,
-                retract_line_flow=o.retract_line_flow,
-                cavitating=o.cavitating,
+        system = core.simulation.system
+        fluid = system.fluid
+        values += (system.reservoir_pressure, fluid.temperature, fluid.density, fluid.dynamic_viscosity)
+        for o in outputs:
+            values += (
+                o.extend_chamber_pressure,
+                o.retract_chamber_pressure,
+                o.extend_line_flow,
+                o.retract_line_flow,
+                o.cavitating,
             )
-            for g, o in zip(GEAR_IDS, outputs)
-        ],
-    )
-    header = types["std_msgs/msg/Header"]
-    flight = types["freefall_interfaces/msg/FlightCondition"](
-        header=header(stamp=now, frame_id=""), **{name: getattr(core.flight, name) for name in FIELD_NAMES}
-    )
-    return types[RIG_STATE_TYPE](
-        header=header(stamp=now, frame_id=FRAME),
-        gears=gears,
-        hydraulics=hydraulics,
-        flight_condition=flight,
-        active_faults=np.array(core.active_faults(), dtype=np.uint8),
-        session_id=session_id,
-        reset_count=core.resets,
-    )
+        flight = core.flight
+        values += [getattr(flight, name) for name in FIELD_NAMES]
+        values.append(core.resets)
+        return values
 
 
-def encode_state(state: Any) -> bytes:
-    """A :func:`rig_state` as the CDR bytes of a ``freefall_interfaces/RigState`` (what rclpy publishes raw)."""
-    return bytes(rig_typestore().serialize_cdr(state, RIG_STATE_TYPE))
+def _fill_state(msg: RigState, values: Sequence[float]) -> None:
+    """Write a state's numbers (:data:`STATE_FORMATS` order, then the codes of the faults in force) into
+    ``msg``."""
+    it = iter(values)
+    stamp = Time(sec=int(next(it)), nanosec=int(next(it)))
+    msg.header.stamp = msg.flight_condition.header.stamp = stamp
+    for gear in msg.gears:
+        gear.phase = int(next(it))
+        gear.angle, gear.angular_velocity, gear.kinetic_energy = (float(next(it)) for _ in range(3))
+        gear.uplock_sensor, gear.downlock_sensor = bool(next(it)), bool(next(it))
+        gear.actuator_stroke, gear.actuator_force = float(next(it)), float(next(it))
+        gear.extension_time, gear.kinetic_energy_at_lock = float(next(it)), float(next(it))
+        gear.release_time = Time(sec=int(next(it)), nanosec=int(next(it)))
+        gear.peak_angular_velocity, gear.peak_pressure = float(next(it)), float(next(it))
+    hydraulics = msg.hydraulics
+    hydraulics.reservoir_pressure, hydraulics.fluid_temperature = float(next(it)), float(next(it))
+    hydraulics.fluid_density, hydraulics.fluid_viscosity = float(next(it)), float(next(it))
+    for actuator in hydraulics.actuators:
+        actuator.extend_chamber_pressure, actuator.retract_chamber_pressure = float(next(it)), float(next(it))
+        actuator.extend_line_flow, actuator.retract_line_flow = float(next(it)), float(next(it))
+        actuator.cavitating = bool(next(it))
+    for name in FIELD_NAMES:
+        setattr(msg.flight_condition, name, float(next(it)))
+    msg.reset_count = int(next(it))
+    msg.active_faults = [int(code) for code in it]
 
 
 class JointStates:

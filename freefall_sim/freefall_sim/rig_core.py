@@ -105,6 +105,7 @@ class RigCore:
     ticks: int = field(init=False, default=0)
     resets: int = field(init=False, default=0)  # resets applied since the start
     _pending: list[Command] = field(init=False, default_factory=list)
+    _fault_codes: list[int] | None = field(init=False, default=None)  # active_faults(), until a command applies
 
     def __post_init__(self, initial_flight: FlightCondition | None) -> None:
         self.flight = initial_flight or self.params.nominal_flight()
@@ -184,6 +185,8 @@ class RigCore:
         applied, self._pending = self._pending, []
         for command in applied:
             self._apply(command)
+        if applied:
+            self._fault_codes = None
         self.ticks += 1
         locks = self.simulation.advance_to(self.ticks * self.tick_period)
         return TickResult(self.simulation.t, locks, applied)
@@ -238,6 +241,11 @@ class RigCore:
 
     def active_faults(self) -> list[int]:
         """FaultCommand codes in force on any gear (sorted, each once)."""
+        if self._fault_codes is None:
+            self._fault_codes = self._faults_in_force()
+        return list(self._fault_codes)
+
+    def _faults_in_force(self) -> list[int]:
         healthy = GearFaults()
         codes = {
             f.code

@@ -69,9 +69,8 @@ from freefall_sim.messages import (
     MARKER_RATE,
     GearDrawing,
     JointStates,
+    RigStates,
     SimClock,
-    encode_state,
-    rig_state,
     status,
 )
 from freefall_sim.model import GearOutputs, ParameterError, cross_check, load_parameters
@@ -197,9 +196,10 @@ class SimNode(Node):
         # the tick messages are published as CDR bytes (freefall_sim.cdr): rclpy's conversion of the markers
         # alone cost 200-370 us a drawing
         self._drawing, self._joint_states, self._sim_clock = GearDrawing(), JointStates(), SimClock()
-        # The first state encoded builds rosbags' typestore and generates its serializer (~0.25 s): now, not in
-        # the first tick (a realtime sim started 20-24 ticks behind, counted as overruns for the rest of its run).
-        encode_state(rig_state(self.core, self.core.outputs(), self._tick_stamp, self.session_id, {}))
+        self._states = RigStates(self.session_id)
+        # The first state encoded builds its template: now, not in the first tick (a realtime sim that built its
+        # first state's encoder in its first tick started 20-24 ticks behind, overruns for the rest of its run).
+        self._states.encode(self.core, self.core.outputs(), self._tick_stamp, {})
         self._markers_due = 0  # ns of the rig's clock: the next gear markers are drawn at this stamp or after
         self._drawn_phases: tuple[Phase, ...] = ()  # each gear's phase as last drawn: a change is drawn at once
         self.create_subscription(ReleaseCommand, names.CMD_RELEASE, self._on_release, QOS_DEPTH)
@@ -592,8 +592,7 @@ class SimNode(Node):
     def _publish_state(self, outputs: list[GearOutputs], stamp: Time) -> None:
         if self._clock_pub is not None:
             self._clock_pub.publish(self._sim_clock.encode(stamp))
-        state = rig_state(self.core, outputs, stamp, self.session_id, self._release_stamps)
-        self._state_pub.publish(encode_state(state))
+        self._state_pub.publish(self._states.encode(self.core, outputs, stamp, self._release_stamps))
         self._joint_pub.publish(self._joint_states.encode(stamp, outputs))
         now = stamp.sec * 1_000_000_000 + stamp.nanosec
         phases = tuple(o.phase for o in outputs)

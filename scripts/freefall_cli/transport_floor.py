@@ -62,7 +62,7 @@ class FloorReader(Node):
 def tick_payloads() -> tuple[dict[str, bytes], int]:
     """Each tick topic's CDR bytes, encoded from the nominal rig's first state, and how many ticks apart the sim
     draws the gear markers at the default tick."""
-    from freefall_sim.messages import MARKER_RATE, GearDrawing, JointStates, SimClock, encode_state, rig_state
+    from freefall_sim.messages import MARKER_RATE, GearDrawing, JointStates, RigStates, SimClock
     from freefall_sim.model import load_parameters
     from freefall_sim.rig_core import RigCore
 
@@ -71,7 +71,7 @@ def tick_payloads() -> tuple[dict[str, bytes], int]:
     outputs, stamp = core.outputs(), time_msg(core.time)
     payloads = {
         names.CLOCK: SimClock().encode(stamp),
-        names.RIG_STATE: encode_state(rig_state(core, outputs, stamp, "0" * 32, {})),
+        names.RIG_STATE: RigStates("0" * 32).encode(core, outputs, stamp, {}),
         names.JOINT_STATES: JointStates().encode(stamp, outputs),
         names.MARKERS: GearDrawing().encode(core, outputs, stamp),
     }

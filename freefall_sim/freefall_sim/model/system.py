@@ -21,6 +21,7 @@ array that :meth:`FreefallSystem.pack` fills from the bound elements, the inputs
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from typing import NamedTuple
 
 import numpy as np
 
@@ -156,9 +157,9 @@ class GearModel:
     faults: GearFaults = field(default_factory=GearFaults)
 
 
-@dataclass(frozen=True)
-class GearOutputs:
-    """What one gear looks like at an instant (true values; sensors apply faults)."""
+class GearOutputs(NamedTuple):
+    """What one gear looks like at an instant (true values; sensors apply faults). A named tuple: the sim
+    builds three a tick, and a frozen dataclass's constructor took 5 us of a gear's 11."""
 
     phase: Phase
     angle: float  # rad
@@ -438,27 +439,29 @@ class FreefallSystem:
         gear = self.gears[index]
         b = index * GEAR_SIZE
         constants = self.pack() if constants is None else constants
-        stroke, ds_dalpha, p_ext, p_ret = gear_hydraulic_state(np.asarray(y, dtype=float), constants, index)
-        omega = y[b + OMEGA]
+        y = np.asarray(y, dtype=float)
+        stroke, ds_dalpha, p_ext, p_ret = gear_hydraulic_state(y, constants, index)
+        own = y[b : b + GEAR_SIZE].tolist()  # Python floats: numpy scalars are slow to index and multiply
+        omega = own[OMEGA]
         phase = gear.phase
         force = gear.actuator.force(p_ext, p_ret) if self.hydraulics else 0.0
         if phase is not Phase.IN_TRANSIT:  # held by a lock: exactly there and at rest (no interpolation noise)
             omega, angle = 0.0, EXTENDED_ANGLE if phase is Phase.DOWNLOCKED else 0.0
         else:
-            angle = float(y[b + ANGLE])
+            angle = own[ANGLE]
         return GearOutputs(
             phase=phase,
             angle=angle,
-            angular_velocity=float(omega),
+            angular_velocity=omega,
             kinetic_energy=0.5 * gear.body.moment_of_inertia * omega * omega,
             actuator_stroke=stroke,
             actuator_force=force,
             actuator_torque=force * ds_dalpha,
             extend_chamber_pressure=p_ext,
             retract_chamber_pressure=p_ret,
-            extend_line_flow=-float(y[b + Q_EXT]),
-            retract_line_flow=-float(y[b + Q_RET]),
-            cavitating=bool(y[b + EXT] < 0.0 or y[b + RET] < 0.0),
+            extend_line_flow=-own[Q_EXT],
+            retract_line_flow=-own[Q_RET],
+            cavitating=own[EXT] < 0.0 or own[RET] < 0.0,
             uplock_sensor=phase is Phase.UPLOCKED and not gear.faults.uplock_sensor_failed,
             downlock_sensor=phase is Phase.DOWNLOCKED and not gear.faults.downlock_sensor_failed,
         )
