@@ -29,9 +29,18 @@ def test_wait_sim_time_waits_for_a_monitor_that_trails_the_sim(rig_factory):
     assert stamp_seconds(rig.indication().header.stamp) >= target
 
 
-def test_fast_mode_holds_within_its_lead_of_a_stalled_monitor_then_runs_free(rig_factory):
-    lead = 0.5  # s of sim time
-    rig = rig_factory("fast", sim_params={"fast_max_lead": lead})
+@pytest.mark.parametrize(
+    "max_lead, rate, lead",
+    [
+        (0.5, 100.0, 0.5),  # s of sim time, Hz, the lead kept
+        (10.0, 1000.0, 1.0),  # 10,000 ticks: the lead is held to half the tick topics' history, 1000 ticks
+    ],
+)
+def test_fast_mode_holds_within_its_lead_of_a_stalled_monitor_then_runs_free(rig_factory, max_lead, rate, lead):
+    from freefall_common.ros import TICK_HISTORY_DEPTH
+
+    tick = 1.0 / rate
+    rig = rig_factory("fast", sim_params={"fast_max_lead": max_lead, "publish_rate": rate})
     # Until the sim has heard the monitor it runs free; its diagnostics show when it first waited for it.
     rig.client.wait_for(
         lambda: (rig.client.diagnostic_value("waited_for_monitor_s") or 0.0) > 0,
@@ -44,8 +53,9 @@ def test_fast_mode_holds_within_its_lead_of_a_stalled_monitor_then_runs_free(rig
         time.sleep(0.3)  # indications already sent reach the client; less than the sim's 1 s of patience
         judged = stamp_seconds(rig.indication().header.stamp)
         held = rig.sim_now()
-        assert held <= judged + lead + 2 * TICK
-        rig.client.wait_for(lambda: rig.sim_now() > held + 10 * lead, 10.0, "the sim running free")
+        assert held <= judged + lead + 2 * tick
+        assert (held - judged) / tick < TICK_HISTORY_DEPTH  # every state it trails by is still in the history
+        rig.client.wait_for(lambda: rig.sim_now() > held + 5 * lead, 10.0, "the sim running free")
     finally:
         os.kill(monitor.pid, signal.SIGCONT)
     rig.wait_sim_time(rig.sim_now() + 1.0)  # the monitor catches up, the sim keeps pace with it again

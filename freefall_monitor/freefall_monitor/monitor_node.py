@@ -89,7 +89,7 @@ INFINITE_NS = 9_223_372_036_854_775_807  # rmw's infinite duration
 # Reader history per topic: a fast-mode sim outruns this Python node in bursts (and the machine may be busy);
 # a deep history absorbs them, so that every tick reaches the checks and the bag (a test counts them). Deeper than
 # the sim's writers (freefall_common.ros.TICK_HISTORY_DEPTH, which a client keeps): a fast sim keeps within
-# fast_max_lead of this monitor, so its backlog stays far below either depth.
+# fast_max_lead (at most half the writers' depth) of this monitor, so its backlog stays below either depth.
 SUBSCRIPTION_DEPTH = 10_000
 # The executor (services, and rclpy's own /clock reader under sim time) wakes at most this often (s): /clock comes
 # once a tick, 1-3 kHz in fast mode, and each wake-up cost 0.1-0.2 ms of Python; its reader keeps only the newest,

@@ -8,6 +8,13 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 
 
+def paced_lead(max_lead: float, rate: float, history_depth: int) -> float:
+    """The lead (s of sim time) fast mode keeps to at ``rate`` ticks a second: ``max_lead``, or less where that is
+    more ticks than half the tick topics' ``history_depth`` (a monitor that trails by the whole lead then still
+    finds every state it has not taken in its writer's history); 0 (run free) stays 0."""
+    return min(max_lead, (history_depth // 2) / rate)
+
+
 @dataclass
 class RealtimeSchedule:
     """Tick k is due at ``start + k * period``: a late tick is caught up, never shifting later ones."""

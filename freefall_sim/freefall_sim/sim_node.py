@@ -76,7 +76,7 @@ from freefall_sim.messages import (
 from freefall_sim.model import GearOutputs, ParameterError, cross_check, load_parameters
 from freefall_sim.model.extension import warm_up
 from freefall_sim.model.params import ParameterSet
-from freefall_sim.pacing import MonitorPace, RealtimeSchedule
+from freefall_sim.pacing import MonitorPace, RealtimeSchedule, paced_lead
 from freefall_sim.rig_core import (
     Command,
     CommandRejected,
@@ -138,11 +138,12 @@ class SimNode(Node):
         self.fast_max_lead = declare_number(
             self,
             "fast_max_lead",
-            3.0,
+            10.0,
             0.0,
             3600.0,
             "s",
-            "fast mode: most sim time ahead of the monitor's last judged state; 0 = run free",
+            "fast mode: most sim time ahead of the monitor's last judged state, at most half the tick topics' "
+            f"history ({TICK_HISTORY_DEPTH // 2} ticks); 0 = run free",
         )
         self.wait_for_monitor = declare_flag(
             self,
@@ -178,7 +179,7 @@ class SimNode(Node):
         self._reset_done = threading.Event()
         self._rebase = False  # set when real_time_factor changes: the realtime schedule restarts
         self._held = threading.Event()  # set by /freefall_sim/hold: no tick until it is cleared
-        self._pace = MonitorPace(self.fast_max_lead, MONITOR_PATIENCE)
+        self._pace = MonitorPace(paced_lead(self.fast_max_lead, self.rate, TICK_HISTORY_DEPTH), MONITOR_PATIENCE)
         self._paced = 0.0  # s of wall time fast mode waited for the monitor
         self._activity = Activity.TICKING
         self._failure: str | None = None  # why the stepping stopped (then nothing ticks until a reset)
