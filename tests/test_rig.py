@@ -104,6 +104,25 @@ def test_two_rigs_in_their_own_namespaces_share_a_domain_and_stay_apart(rig_fact
         assert not b.client.reports and len(a.client.reports) == 1
 
 
+def test_a_fast_rigs_client_keeps_every_state_in_few_wake_ups(rig_factory):
+    """On a fast rig the client's reader rests between wake-ups (each costs CPU the nodes lack) and still keeps
+    every state the sim sent."""
+    from freefall_rig.client import FAST_MODE_READ_INTERVAL
+
+    rig = rig_factory("fast")
+    released_at = rig.hold()
+    rig.release(at=released_at)
+    woken, began = rig.client._reader.wake_ups, time.monotonic()
+    rig.resume()
+    report = rig.wait_report()
+    rig.wait_sim_time(max(stamp_seconds(event.lock_time) for event in report.events))
+    wall, wake_ups = time.monotonic() - began, rig.client._reader.wake_ups - woken
+    stamps = [round(stamp_seconds(s.header.stamp) / TICK) for s in rig.client.states]
+    assert stamps == list(range(stamps[0], stamps[-1] + 1))  # every tick, in order
+    assert stamps[-1] * TICK >= released_at + 6.0  # the nose gear's whole extension came meanwhile
+    assert wake_ups <= wall / FAST_MODE_READ_INTERVAL + 5, f"{wake_ups} wake-ups in {wall:.2f} s"
+
+
 def test_the_client_takes_a_topics_backlog_in_a_few_wake_ups(ros_domain):
     """A topic whose messages queue (a busy machine, a fast sim) is drained at each wake-up of the client's
     reader: rclpy's executor would serve it one message a wake-up, and it fell behind."""

@@ -32,6 +32,12 @@ SPIN_PERIOD = 0.1  # s: how soon the spinning thread sees close()
 # The sim's newest heartbeats kept (10 s of them). Their reader is as deep: 10 deep, a client whose reader falls
 # behind taking a fast sim's states (up to 1 s, seen on a loaded machine) would lose the older ones.
 HEARTBEATS_KEPT = 100
+# The reader of a client on a fast rig wakes at most this often (s) and takes what came meanwhile in one batch
+# (not while behind): each wake-up costs ~0.1 ms of CPU however little it takes, and a fast sim sends a state
+# and a clock 2000-3000 times a second. Measured with the monitor recording, 5 alternating runs each: the
+# client's CPU 40-44 -> 17-20 % of a core, the rig 25.1 -> 29.2 sim s/s (medians). What the client holds is
+# then up to this much wall time old (a fast sim's clock 0.1-0.2 s of sim time).
+FAST_MODE_READ_INTERVAL = 0.005
 
 
 def stamp_seconds(stamp: Stamp) -> float:
@@ -85,8 +91,15 @@ class RigClient:
     """Publishes the rig's commands and records what the nodes publish, on one ROS domain."""
 
     def __init__(
-        self, domain_id: int, name: str = "freefall_client", namespace: str = "", listener: str = names.SIM_NODE
+        self,
+        domain_id: int,
+        name: str = "freefall_client",
+        namespace: str = "",
+        listener: str = names.SIM_NODE,
+        min_interval: float = 0.0,
     ) -> None:
+        """``min_interval``: at least this long (s) from one wake-up of the reader that took messages to the next,
+        unless behind (0: at once; a fast rig's client uses :data:`FAST_MODE_READ_INTERVAL`)."""
         import rclpy
         from diagnostic_msgs.msg import DiagnosticArray
         from rclpy.executors import SingleThreadedExecutor
@@ -145,7 +158,7 @@ class RigClient:
             names.HEARTBEAT: self.heartbeats_published,
             names.RIG_STATE: self.states_published,
         }
-        self._reader = Reader(node, self._keep, name="freefall-client-reader")
+        self._reader = Reader(node, self._keep, name="freefall-client-reader", min_interval=min_interval)
         for msg_type, topic, qos, store in (
             (RigState, names.RIG_STATE, TICK_HISTORY_DEPTH, self.states),  # raw: see KeptMessages
             (DiagnosticArray, names.DIAGNOSTICS, depth, self.diagnostics),

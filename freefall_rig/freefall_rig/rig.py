@@ -30,7 +30,7 @@ from typing import TYPE_CHECKING
 from freefall_common import names
 from freefall_common.faults import BY_CODE, FaultError, Target, fault_named
 from freefall_common.gears import Phase, gear_index
-from freefall_rig.client import RigClient, stamp_seconds
+from freefall_rig.client import FAST_MODE_READ_INTERVAL, RigClient, stamp_seconds
 from freefall_rig.launching import DomainLease, InProcessNode, NodeProcess, lease_domain, node_executable
 
 if TYPE_CHECKING:
@@ -120,7 +120,8 @@ class Rig:
                 **self.monitor_params,
             }
             self._start_node("monitor", monitor, domain)
-            self.client = RigClient(domain, name="freefall_rig", namespace=self.namespace)
+            interval = FAST_MODE_READ_INTERVAL if self.mode == names.FAST else 0.0  # lockstep steps wait for states
+            self.client = RigClient(domain, name="freefall_rig", namespace=self.namespace, min_interval=interval)
             self._wait(lambda: self.client.node.count_publishers(names.INDICATION) > 0, "freefall_monitor to start")
             from freefall_interfaces.srv import Record
 
