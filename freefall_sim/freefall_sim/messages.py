@@ -53,7 +53,7 @@ class RigStates:
     """``/freefall/state``: the whole rig at a tick, as the CDR bytes of a ``freefall_interfaces/RigState``
     (what the sim publishes). Every gear (when released, the stamp of the release in ``release_stamps``, its
     peaks and, once locked, its solver-located lock), the hydraulics, the flight condition, the faults in force
-    and which run of the sim this is (``session_id``); :meth:`message` gives the same as a message.
+    and which run of the sim this is (``session_id``).
 
     A :class:`freefall_sim.cdr.CdrTemplate` for each number of faults in force (the length of ``active_faults``
     shifts what follows it), all built here (~3-5 ms each), none while ticking: 13-16 us a tick, against ~79 us for
@@ -62,29 +62,20 @@ class RigStates:
 
     def __init__(self, session_id: str) -> None:
         self.session_id = session_id
-        self._templates = [self._built(count) for count in range(MOST_FAULTS + 1)]
+        self._templates = [self._built(count) for count in range(MOST_FAULTS + 1)]  # by the number of faults
 
     def encode(self, core: RigCore, outputs: list[GearOutputs], stamp: Time, release_stamps: dict[str, Time]) -> bytes:
         """The state's CDR bytes."""
         faults = core.active_faults()
-        return self._templates[len(faults)][1].encode(self._values(core, outputs, stamp, release_stamps) + faults)
+        return self._templates[len(faults)].encode(self._values(core, outputs, stamp, release_stamps) + faults)
 
-    def message(
-        self, core: RigCore, outputs: list[GearOutputs], stamp: Time, release_stamps: dict[str, Time]
-    ) -> RigState:
-        """The state as a message (the template's own object: copy it before the next call)."""
-        faults = core.active_faults()
-        msg = self._templates[len(faults)][0]
-        _fill_state(msg, self._values(core, outputs, stamp, release_stamps) + faults)
-        return msg
-
-    def _built(self, faults: int) -> tuple[RigState, CdrTemplate]:
-        """The message and template of a state with ``faults`` faults in force."""
+    def _built(self, faults: int) -> CdrTemplate:
+        """The template of a state with ``faults`` faults in force."""
         msg = RigState(session_id=self.session_id, active_faults=[0] * faults)
         msg.header.frame_id = FRAME
         msg.gears = [GearState(gear_id=g) for g in GEAR_IDS]
         msg.hydraulics.actuators = [ActuatorHydraulics(gear_id=g) for g in GEAR_IDS]
-        return msg, CdrTemplate(msg, STATE_FORMATS + "B" * faults, functools.partial(_fill_state, msg))
+        return CdrTemplate(msg, STATE_FORMATS + "B" * faults, functools.partial(_fill_state, msg))
 
     @staticmethod
     def _values(core: RigCore, outputs: list[GearOutputs], stamp: Time, release_stamps: dict[str, Time]) -> list[float]:
