@@ -307,8 +307,7 @@ class Simulation:
 
     def outputs(self) -> list[GearOutputs]:
         """Observable state of every gear now (in gear order)."""
-        constants = self._packed()
-        return [self.system.gear_outputs(self.y, i, constants) for i in range(len(GEAR_IDS))]
+        return self.system.outputs(self.y, self._packed())
 
     def constants(self) -> np.ndarray:
         """The constants array (FreefallSystem.pack) of the inputs and phases in force: rig_rhs's ``c``."""

@@ -433,18 +433,23 @@ class FreefallSystem:
         return rig_rhs(t, np.asarray(y, dtype=float), self.pack())
 
     # ----- outputs --------------------------------------------------------------------------------
-    def gear_outputs(self, y: np.ndarray, index: int, constants: np.ndarray | None = None) -> GearOutputs:
-        """The gear's observable state in ``y`` (true values, and sensors as their faults make them);
-        ``constants`` is :meth:`pack` of the inputs and phases in force (packed here when not given)."""
-        gear = self.gears[index]
-        b = index * GEAR_SIZE
+    def outputs(self, y: np.ndarray, constants: np.ndarray | None = None) -> list[GearOutputs]:
+        """Every gear's observable state in ``y``, in gear order (true values, and sensors as their faults make
+        them); ``constants`` is :meth:`pack` of the inputs and phases in force (packed here when not given)."""
         constants = self.pack() if constants is None else constants
         y = np.asarray(y, dtype=float)
-        stroke, ds_dalpha, p_ext, p_ret = gear_hydraulic_state(y, constants, index)
-        own = y[b : b + GEAR_SIZE].tolist()  # Python floats: numpy scalars are slow to index and multiply
+        readings = np.empty((N_GEARS, READINGS))
+        gear_readings(y, constants, readings)  # one call for the three gears: a kernel call costs ~1 us
+        # Python floats: numpy scalars are slow to index and multiply
+        states = y[: N_GEARS * GEAR_SIZE].reshape(N_GEARS, GEAR_SIZE).tolist()
+        return [self._gear_outputs(g, s, r) for g, s, r in zip(self.gears, states, readings.tolist())]
+
+    @staticmethod
+    def _gear_outputs(gear: GearModel, own: list[float], reading: list[float]) -> GearOutputs:
+        """One gear's outputs from its part of the state (``own``) and its :func:`gear_readings` row."""
+        stroke, ds_dalpha, p_ext, p_ret, force = reading
         omega = own[OMEGA]
         phase = gear.phase
-        force = gear.actuator.force(p_ext, p_ret) if self.hydraulics else 0.0
         if phase is not Phase.IN_TRANSIT:  # held by a lock: exactly there and at rest (no interpolation noise)
             omega, angle = 0.0, EXTENDED_ANGLE if phase is Phase.DOWNLOCKED else 0.0
         else:
@@ -514,6 +519,21 @@ def gear_hydraulic_state(y: np.ndarray, c: np.ndarray, index: int) -> tuple[floa
         storage_pressure(y[index * GEAR_SIZE + EXT], v_ext, bulk, floor, knee),
         storage_pressure(y[index * GEAR_SIZE + RET], v_ret, bulk, floor, knee),
     )
+
+
+READINGS = 5  # columns of a gear_readings row
+
+
+@kernel
+def gear_readings(y: np.ndarray, c: np.ndarray, readings: np.ndarray) -> None:
+    """Row i of ``readings`` (N_GEARS x READINGS): gear i's stroke (m), ds/dalpha (m/rad), extend and retract
+    chamber pressures (Pa abs) and hydraulic actuator force (N, Eq. 21; 0 without hydraulics)."""
+    hydraulics = c[C_HYDRAULICS] != 0.0
+    for i in range(N_GEARS):
+        stroke, ds_dalpha, p_ext, p_ret = gear_hydraulic_state(y, c, i)
+        readings[i, 0], readings[i, 1], readings[i, 2], readings[i, 3] = stroke, ds_dalpha, p_ext, p_ret
+        actuator = C_GEARS + i * GEAR_BLOCK + G_ACTUATOR
+        readings[i, 4] = actuator_force(p_ext, p_ret, c, actuator) if hydraulics else 0.0
 
 
 @kernel
