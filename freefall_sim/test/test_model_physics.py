@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 from scipy.integrate import quad, solve_ivp
 
-from freefall_common.gears import DOWNLOCK_ANGLE, GEAR_IDS
+from freefall_common.gears import DOWNLOCK_ANGLE, GEAR_IDS, Phase
 from freefall_sim.model import FlightCondition, FreefallSystem, Simulation, load_nominal
 from freefall_sim.model.extension import run_extension
 
@@ -244,6 +244,26 @@ def test_peaks_are_read_inside_the_steps_up_to_the_lock_and_not_beyond(diameter)
     omega_at_lock = math.sqrt(2 * nose.kinetic_energy_at_lock / NOMINAL.number("nose_gear.moment_of_inertia"))
     assert nose.peak_angular_velocity == pytest.approx(max(omega.max(), omega_at_lock), rel=1e-4)
     assert nose.peak_pressure == pytest.approx(pressure.max(), rel=1e-4)
+
+
+def test_the_outputs_read_each_actuator_as_its_own_laws_give_it():
+    """What the sim publishes of each actuator, against the element's own methods at that instant: the force from
+    the chamber pressures (Eq. 21), the stroke from the angle, the torque through the actuator's lever."""
+    sim = Simulation(FreefallSystem(NOMINAL, NOMINAL.nominal_flight()))
+    sim.release()
+    moving = 0
+    while sim.t < 9.0:
+        sim.advance_to(sim.t + 0.05)
+        for gear, out in zip(sim.system.gears, sim.outputs()):
+            actuator = gear.actuator
+            force = actuator.force(out.extend_chamber_pressure, out.retract_chamber_pressure)
+            assert out.actuator_force == pytest.approx(force, rel=1e-12, abs=1e-9)
+            if out.phase is Phase.IN_TRANSIT:
+                stroke, lever = actuator.stroke_and_rate(out.angle)
+                assert out.actuator_stroke == pytest.approx(stroke, rel=1e-12)
+                assert out.actuator_torque == pytest.approx(force * lever, rel=1e-12, abs=1e-9)
+                moving += 1
+    assert moving > 200 and all(gear.phase is Phase.DOWNLOCKED for gear in sim.system.gears)
 
 
 def test_a_static_rig_waits_and_a_later_release_is_the_same_extension_bit_for_bit():
