@@ -4,7 +4,8 @@
 # still override each of them.
 #
 # Why: an idle loopback cluster of a scheduler and two workers took 12-14 % of a core with Dask's defaults and
-# 3-4 % with these, CPU a sweep's cases then have (measured with `freefall bench sweep` on 2 cores).
+# 2-4 % with these, CPU a sweep's cases then have on a 2-core machine (where medians of five sweeps gave Dask
+# 0.82-0.99 of the local throughput before, 1.01-1.08 after).
 distributed:
   worker:
     profile:
