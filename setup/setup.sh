@@ -124,8 +124,8 @@ if [ "$(cat "$venv/.freefall-pip" 2>/dev/null)" != "$pip_hash" ]; then
     "$venv/bin/pip" install --no-input -r "$requirements" -c "$constraints"
   echo "$pip_hash" >"$venv/.freefall-pip"
 fi
-# The rig's Dask settings (setup/dask.yaml), where every dask process of this venv reads them first (a user's
-# ~/.config/dask and DASK_* variables override them).
+# The rig's Dask settings (setup/dask.yaml), where every dask process of this venv reads them, below a user's
+# own (~/.config/dask and DASK_* variables override them).
 mkdir -p "$venv/etc/dask" && ln -sfn "$root/setup/dask.yaml" "$venv/etc/dask/freefall.yaml"
 
 # --- 4. CMake export repair -----------------------------------------------------------------

@@ -197,10 +197,9 @@ class SimNode(Node):
         # the tick messages are published as CDR bytes (freefall_sim.cdr): rclpy's conversion of the markers
         # alone cost 200-370 us a drawing
         self._drawing, self._joint_states, self._sim_clock = GearDrawing(), JointStates(), SimClock()
+        # its templates are built here (~45 ms with rclpy's type support), not in the first tick: a realtime sim
+        # that built its state encoder in its first tick started 20-24 ticks behind, overruns for the rest of its run
         self._states = RigStates(self.session_id)
-        # The first state encoded builds its template: now, not in the first tick (a realtime sim that built its
-        # first state's encoder in its first tick started 20-24 ticks behind, overruns for the rest of its run).
-        self._states.encode(self.core, self.core.outputs(), self._tick_stamp, {})
         self._markers_due = 0  # ns of the rig's clock: the next gear markers are drawn at this stamp or after
         self._drawn_phases: tuple[Phase, ...] = ()  # each gear's phase as last drawn: a change is drawn at once
         self.create_subscription(ReleaseCommand, names.CMD_RELEASE, self._on_release, QOS_DEPTH)

@@ -180,3 +180,34 @@ def test_a_sim_running_the_compiled_radau_never_imports_scipys_integrators_or_li
     result = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True, timeout=120)
     assert result.returncode == 0, result.stderr
     assert result.stdout.split("\n")[:2] == ["[]", "14.0 14.0"]
+
+
+def test_after_the_warm_up_a_sims_ticks_load_no_compiled_kernel():
+    """A realtime node calls warm_up() at start so that no tick pays for loading a kernel from numba's cache
+    (tens of ms): the ticks of a whole extension, with the outputs the sim publishes, then load none."""
+    import subprocess
+    import sys
+
+    script = (
+        "import sys\n"
+        "from numba.core.registry import CPUDispatcher\n"
+        "from freefall_sim.model import load_nominal\n"
+        "from freefall_sim.model.extension import warm_up\n"
+        "from freefall_sim.rig_core import RigCore\n"
+        "def loaded():\n"
+        "    return {f'{m.__name__}.{k}': len(v.overloads) for m in list(sys.modules.values())\n"
+        "            if getattr(m, '__name__', '').startswith('freefall_sim.model')\n"
+        "            for k, v in vars(m).items() if isinstance(v, CPUDispatcher)}\n"
+        "warm_up()\n"
+        "before = loaded()\n"
+        "core = RigCore(load_nominal(), 0.01)\n"
+        "core.submit(core.validate_release(()))\n"
+        "while core.time < 9.0:\n"
+        "    core.tick()\n"
+        "    core.outputs()\n"
+        "after = loaded()\n"
+        "print(sorted(k for k in after if after[k] != before.get(k, 0)), sum(after.values()) > 10)\n"
+    )
+    result = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True, timeout=120)
+    assert result.returncode == 0, result.stderr
+    assert result.stdout.strip() == "[] True"

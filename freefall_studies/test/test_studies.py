@@ -201,7 +201,7 @@ def test_a_sweep_on_a_dask_cluster_started_from_the_command_line_gives_the_local
 
 
 def test_the_rigs_dask_settings_yield_to_a_users_own(tmp_path):
-    """The rig's settings sit where Dask looks first: a user's ~/.config/dask and DASK_* variables win."""
+    """The rig's settings sit in the lowest place Dask reads: a user's ~/.config/dask and DASK_* variables win."""
     import os
     import subprocess
     import sys

@@ -164,4 +164,4 @@ def warm_up() -> None:
     numba loads a kernel from its disk cache on the kernel's first call, tens of ms in all; a real-time node
     calls this at start so that its first release and first lock do not pay it inside a tick."""
     params = load_nominal()
-    run_extension(params, params.nominal_flight())
+    run_extension(params, params.nominal_flight(), sample_interval=1.0)  # sampled: the outputs' kernel too
