@@ -41,19 +41,25 @@ def test_fast_mode_holds_within_its_lead_of_a_stalled_monitor_then_runs_free(rig
 
     tick = 1.0 / rate
     rig = rig_factory("fast", sim_params={"fast_max_lead": max_lead, "publish_rate": rate})
-    # Until the sim has heard the monitor it runs free; its diagnostics show when it first waited for it.
+    # Until the sim has heard the monitor it runs free (a monitor that keeps up never makes it wait); its
+    # diagnostics show once it has heard one.
     rig.client.wait_for(
-        lambda: (rig.client.diagnostic_value("waited_for_monitor_s") or 0.0) > 0,
-        10.0,
-        "the sim waiting for the monitor",
+        lambda: rig.client.diagnostic_value("monitor_judged_s") is not None, 10.0, "the sim hearing the monitor"
     )
     monitor = rig._nodes[0]
     os.kill(monitor.pid, signal.SIGSTOP)
     try:
-        time.sleep(0.3)  # indications already sent reach the client; less than the sim's 1 s of patience
+        time.sleep(0.3)  # the sim reaches its hold; less than its 1 s of patience
+        held = rig.sim_now()  # from /clock, which the client takes as it comes
+        # The monitor sends nothing more: the sim held within its lead of the last indication it sent. That one
+        # may still be on its way to the client (behind a 1000 Hz sim's states on a busy machine), so wait for it;
+        # a sim that ran past its lead leaves no indication that close, and the wait fails.
+        rig.client.wait_for(
+            lambda: held <= stamp_seconds(rig.indication().header.stamp) + lead + 2 * tick,
+            10.0,
+            f"indication within {lead} s of the held sim time {held:.3f} s",
+        )
         judged = stamp_seconds(rig.indication().header.stamp)
-        held = rig.sim_now()
-        assert held <= judged + lead + 2 * tick
         assert (held - judged) / tick < TICK_HISTORY_DEPTH  # every state it trails by is still in the history
         rig.client.wait_for(lambda: rig.sim_now() > held + 5 * lead, 10.0, "the sim running free")
     finally:

@@ -53,6 +53,11 @@ class MonitorPace:
         """The monitor has judged the states up to sim time ``judged`` (s), as of ``now``."""
         self._heard = (judged, now)
 
+    @property
+    def judged(self) -> float | None:
+        """Sim time (s) of the last state the monitor has judged, as last heard (None before it has spoken)."""
+        return None if self._heard is None else self._heard[0]
+
     def must_wait(self, sim_time: float, now: float) -> tuple[bool, bool]:
         """Whether the sim at ``sim_time`` must wait for the monitor, and whether ``following`` just changed.
 

@@ -622,6 +622,9 @@ class SimNode(Node):
             timing["realtime_priority_in_force"] = str(self._priority_in_force)
         if self.mode == names.FAST:
             timing["waited_for_monitor_s"] = f"{self._paced:.3f}"
+            judged = self._pace.judged
+            if judged is not None:
+                timing["monitor_judged_s"] = f"{judged:.3f}"
         if cost:
             timing["tick_cost_median_ms"] = f"{statistics.median(cost) * 1e3:.3f}"
         if lateness:
