@@ -232,6 +232,23 @@ def test_heartbeat_and_diagnostics_keep_their_rates_while_ticking_and_held(start
     assert all(b.activity == SimHeartbeat.HELD for b in held)
 
 
+def test_a_fast_sim_holds_at_the_time_its_hold_answered(start_sim):
+    """No tick after the hold's answer, wherever it falls between the stepping thread's ticks (the thread hands
+    the GIL to the services just before it ticks): a command stamped for the answered time and sent while held
+    must find the sim there."""
+    _, client = start_sim("fast")
+    for _ in range(8):
+        held = stamp_seconds(client.hold(True).sim_time)
+        client.wait_for(
+            lambda at=held: stamp_seconds(client.latest().header.stamp) >= at, 20, "the states up to the hold"
+        )
+        time.sleep(0.05)  # a tick after the answer would be on its way by now
+        assert stamp_seconds(client.latest().header.stamp) == held
+        assert client.sim_clock()[1] == held
+        client.hold(False)
+        time.sleep(0.02)
+
+
 @pytest.mark.parametrize("roll", [0.08, -0.08])
 def test_roll_before_release_separates_the_main_gears_mirrored(start_sim, roll):
     # lockstep: the stream is what the test steps (12 s, every state kept); a fast sim with no monitor to pace it

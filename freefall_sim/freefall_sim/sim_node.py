@@ -493,8 +493,8 @@ class SimNode(Node):
             behind = schedule.missed(due, now)
             self._overruns += behind
             for _ in range(behind):
-                self._tick(publish=False)
-            self._tick()
+                self._tick(publish=False, unless_held=True)
+            self._tick(unless_held=True)
             self._publish_due()
 
     def _raise_priority(self) -> None:
@@ -550,7 +550,7 @@ class SimNode(Node):
                 os.sched_yield()
                 if self._stop.is_set():
                     break
-                self._tick()
+                self._tick(unless_held=True)
             self._publish_due()
 
     def _monitor_subscribed(self) -> bool:
@@ -558,9 +558,13 @@ class SimNode(Node):
         publishers = (self._state_pub, self._joint_pub, self._clock_pub)
         return all(p is not None and subscribers_matched(self, p, names.MONITOR_NODE) for p in publishers)
 
-    def _tick(self, publish: bool = True) -> None:
+    def _tick(self, publish: bool = True, unless_held: bool = False) -> None:
+        """One tick; with ``unless_held`` none if a hold came since the caller looked (the hold's answer then gave
+        the time before this tick, and commands stamped for that time must still find the sim there)."""
         began = time.perf_counter()
         with self._lock:
+            if unless_held and self._held.is_set():
+                return
             now = self._now()
             while self._scheduled and self._scheduled[0][0] <= now + 1e-12:
                 self.core.submit(self._scheduled.pop(0)[2])
