@@ -86,3 +86,27 @@ def test_a_benchmarks_node_logs_are_removed_after_it_and_kept_when_it_fails(caps
         assert str(failed) in capsys.readouterr().err  # named, to be read
     finally:
         shutil.rmtree(failed, ignore_errors=True)
+
+
+def test_bench_nodes_lone_fast_sim_times_the_models_extension(node_process, ros_domain):
+    """Held, released at the held time and resumed, the lone fast sim simulates the offline model's nominal
+    extension (from the held time to the last solver-located lock), and its wall time ends no later than the
+    client had the state showing that lock."""
+    from freefall_cli.bench import _lone_fast_extension
+    from freefall_common import names
+    from freefall_rig.client import RigClient
+    from freefall_rig.launching import node_executable
+    from freefall_sim.model import load_nominal
+    from freefall_sim.model.extension import run_extension
+
+    node_process([node_executable(*names.EXECUTABLES["sim"]), "--ros-args", "-p", "mode:=fast"], name="sim")
+    client = RigClient(ros_domain, name="bench_client")
+    try:
+        client.wait_for_sim(20)
+        run = _lone_fast_extension(client)
+    finally:
+        client.close()
+    params = load_nominal()
+    offline = max(g.extension_time for g in run_extension(params, params.nominal_flight()).gears.values())
+    assert abs(run["simulated_s"] - offline) <= 1e-9  # the sim's clock is a sum of ticks: rounding only
+    assert 0 < run["wall_s"] <= run["client_wall_s"]

@@ -266,6 +266,58 @@ def _bare_thread(ticks: int) -> subprocess.Popen:
     return subprocess.Popen([sys.executable, "-c", BARE_THREAD.format(ticks=ticks)], stdout=subprocess.PIPE, text=True)
 
 
+def _lone_fast_extension(client: RigClient) -> dict:
+    """A lone fast sim (no monitor: it runs free), one extension: held, released at the held time, resumed; sim
+    seconds per wall second from the resume to the first sign of the last solver-located down-lock. Simulated
+    time is that lock's time (release time plus extension time, as the gear states give them), not a state's
+    stamp: a client that falls behind a free-running sim may lose the states of the lock tick. The wall ends at
+    whichever came first: the client's state showing the lock, or a /clock at or past it (polled every
+    millisecond on a thread of its own): the states can queue behind the client's reader where the newest
+    /clock is the sim's time of nearly now (the client of a free-running sim, timed by its states alone, saw
+    17-27 sim s per wall s of a sim running faster)."""
+    import threading
+    import time
+
+    from freefall_rig.client import stamp_seconds
+
+    held = stamp_seconds(client.hold(True).sim_time)
+    client.release(at=held)
+    client.wait_delivered()
+    mark = client.state_count()
+    clock: list[tuple[float, float]] = []  # (time.monotonic(), sim time) of each new /clock sample
+    polling = threading.Event()
+    polling.set()
+
+    def poll() -> None:
+        while polling.is_set():
+            sample = client.sim_clock()
+            if sample is not None and (not clock or sample != clock[-1]):
+                clock.append(sample)
+            time.sleep(0.001)
+
+    poller = threading.Thread(target=poll, name="bench-clock")
+    began = time.monotonic()
+    poller.start()
+    try:
+        client.hold(False)
+        locked = client.wait_for_state(
+            lambda s: all(g.phase == 2 for g in s.gears), 60, "all gears down-locked", after=mark
+        )
+    finally:
+        polling.clear()
+        poller.join()
+    locked_at = max(stamp_seconds(g.release_time) + g.extension_time for g in locked.gears)
+    client_had_it = client.arrival(locked, after=mark)
+    clock_had_it = next((arrival for arrival, sim_time in clock if sim_time >= locked_at - 1e-9), client_had_it)
+    wall = min(clock_had_it, client_had_it) - began
+    return {
+        "simulated_s": locked_at - held,
+        "wall_s": wall,
+        "sim_seconds_per_wall_second": (locked_at - held) / wall,
+        "client_wall_s": client_had_it - began,  # until the client had the locked state
+    }
+
+
 def bench_node(repeat: int) -> dict:
     """freefall_sim at 100 Hz: realtime tick lateness, CPU share, command-to-effect latency (and the same
     measured against a node that answers at once: rclpy's floor); fast-mode speed."""
@@ -273,7 +325,6 @@ def bench_node(repeat: int) -> dict:
 
     import psutil
 
-    from freefall_rig.client import stamp_seconds
     from freefall_rig.launching import lease_domain
 
     figures: dict = {}
@@ -318,16 +369,11 @@ def bench_node(repeat: int) -> dict:
         }
         proc, client = _start_sim("fast", lease, log_dir)
         try:
-            first = client.latest()
-            began = time.monotonic()
-            client.release()
-            last = client.wait_for_state(lambda s: all(g.phase == 2 for g in s.gears), 60, "all gears down-locked")
-            wall = time.monotonic() - began
-            simulated = stamp_seconds(last.header.stamp) - stamp_seconds(first.header.stamp)
+            fast = _lone_fast_extension(client)
         finally:
             client.close()
             proc.stop()
-    fast = {"simulated_s": simulated, "wall_s": wall, "sim_seconds_per_wall_second": simulated / wall}
+    simulated, wall = fast["simulated_s"], fast["wall_s"]
     transport = _transport_floor(1, repeat)
     figures.update(realtime=realtime, fast=fast, transport_floor=transport)
     scheduling = f"SCHED_FIFO {priority:.0f}" if priority else "normal scheduling"
@@ -352,7 +398,8 @@ def bench_node(repeat: int) -> dict:
     )
     print(
         f"fast: {simulated:.2f} s simulated in {wall:.2f} s wall = {fast['sim_seconds_per_wall_second']:.1f} "
-        "sim s per wall s"
+        f"sim s per wall s (to the lock on /clock or in the states; "
+        f"the client had its state after {fast['client_wall_s']:.2f} s)"
     )
     print(
         f"baseline: the same messages a tick, encoded beforehand, from a bare publisher to 1 bare reader process "
