@@ -108,5 +108,5 @@ def test_bench_nodes_lone_fast_sim_times_the_models_extension(node_process, ros_
         client.close()
     params = load_nominal()
     offline = max(g.extension_time for g in run_extension(params, params.nominal_flight()).gears.values())
-    assert abs(run["simulated_s"] - offline) <= 1e-9  # the sim's clock is a sum of ticks: rounding only
+    assert abs(run["simulated_s"] - offline) <= 1e-9  # (release + extension time) - held: rounding only
     assert 0 < run["wall_s"] <= run["client_wall_s"]

@@ -278,6 +278,7 @@ def _lone_fast_extension(client: RigClient) -> dict:
     import threading
     import time
 
+    from freefall_common.gears import Phase
     from freefall_rig.client import stamp_seconds
 
     held = stamp_seconds(client.hold(True).sim_time)
@@ -301,7 +302,7 @@ def _lone_fast_extension(client: RigClient) -> dict:
     try:
         client.hold(False)
         locked = client.wait_for_state(
-            lambda s: all(g.phase == 2 for g in s.gears), 60, "all gears down-locked", after=mark
+            lambda s: all(g.phase == Phase.DOWNLOCKED for g in s.gears), 60, "all gears down-locked", after=mark
         )
     finally:
         polling.clear()
@@ -325,6 +326,7 @@ def bench_node(repeat: int) -> dict:
 
     import psutil
 
+    from freefall_common.gears import Phase
     from freefall_rig.launching import lease_domain
 
     figures: dict = {}
@@ -340,7 +342,9 @@ def bench_node(repeat: int) -> dict:
             bare_thread = _bare_thread(600)  # beside the extension: the same machine at the same time
             cpu_before, wall_before = node.cpu_times(), time.monotonic()
             client.release()
-            client.wait_for_state(lambda s: all(g.phase == 2 for g in s.gears), 30, "all gears down-locked")
+            client.wait_for_state(
+                lambda s: all(g.phase == Phase.DOWNLOCKED for g in s.gears), 30, "all gears down-locked"
+            )
             cpu_after, wall = node.cpu_times(), time.monotonic() - wall_before
             cpu = (cpu_after.user + cpu_after.system - cpu_before.user - cpu_before.system) / wall * 100
             client.wait_for(lambda: client.diagnostic_value("lateness_p99_ms") is not None, 5, "timing diagnostics")
