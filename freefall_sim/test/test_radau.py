@@ -2,6 +2,8 @@
 and whole runs against scipy's independent Radau on the same right-hand side."""
 
 import math
+import subprocess
+import sys
 
 import numpy as np
 import pytest
@@ -158,13 +160,17 @@ def test_the_lock_crossing_is_found_to_its_tolerance_from_the_lock_side(f, a, b,
     assert f(found) <= 0.0  # the instant returned is at or past the lock, never short of it
 
 
+def fresh_process_output(script: str) -> str:
+    """What ``script`` prints, run in a new Python process (nothing of the model loaded yet)."""
+    result = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True, timeout=120)
+    assert result.returncode == 0, result.stderr
+    return result.stdout
+
+
 def test_a_sim_running_the_compiled_radau_never_imports_scipys_integrators_or_linear_algebra():
     """scipy.integrate costs a third of a second at every node start; only the comparison methods need it.
     The kernels are read from numba's cache without refreshing its compiler (whose BLAS probe imports
     scipy.linalg, 0.2-0.5 s), and a kernel compiled after that still finds what it uses (np.dot, np.vdot)."""
-    import subprocess
-    import sys
-
     script = (
         "import sys\n"
         "import freefall_sim.sim_node\n"
@@ -177,17 +183,12 @@ def test_a_sim_running_the_compiled_radau_never_imports_scipys_integrators_or_li
         "a = np.arange(4.0)\n"
         "print(numba.njit(lambda x: np.dot(x, x))(a), numba.njit(lambda x: np.vdot(x, x))(a))\n"
     )
-    result = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True, timeout=120)
-    assert result.returncode == 0, result.stderr
-    assert result.stdout.split("\n")[:2] == ["[]", "14.0 14.0"]
+    assert fresh_process_output(script).split("\n")[:2] == ["[]", "14.0 14.0"]
 
 
 def test_after_the_warm_up_a_sims_ticks_load_no_compiled_kernel():
     """A realtime node calls warm_up() at start so that no tick pays for loading a kernel from numba's cache
     (tens of ms): the ticks of a whole extension, with the outputs the sim publishes, then load none."""
-    import subprocess
-    import sys
-
     script = (
         "import sys\n"
         "from numba.core.registry import CPUDispatcher\n"
@@ -208,6 +209,4 @@ def test_after_the_warm_up_a_sims_ticks_load_no_compiled_kernel():
         "after = loaded()\n"
         "print(sorted(k for k in after if after[k] != before.get(k, 0)), sum(after.values()) > 10)\n"
     )
-    result = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True, timeout=120)
-    assert result.returncode == 0, result.stderr
-    assert result.stdout.strip() == "[] True"
+    assert fresh_process_output(script).strip() == "[] True"
