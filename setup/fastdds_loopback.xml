@@ -50,10 +50,19 @@
          it sent. The rig's client waits for that before it resumes, steps or resets the sim (so that the commands
          sent before are applied first): with a 0.1 s period each such wait took 106 ms. The cost: an announcement
          and an answer per writer and reader every 20 ms while samples flow: at 100 Hz, 4 runs each alternating,
-         the monitor 7.6 -> 8.0 % of a core (mean), the sim 8.9 -> 8.9 %, the rig's client 3.9 -> 4.2 %. -->
+         the monitor 7.6 -> 8.0 % of a core (mean), the sim 8.9 -> 8.9 %, the rig's client 3.9 -> 4.2 %.
+         A writer ignores a reader's request for a sample for 5 ms after sending it (default 0). That window is
+         a timer per reader and sample, run by the participant's event thread: at 0 it fired after every sample,
+         and a fast sim's event thread woke 8 times a tick (two readers, three samples a tick), preempting the
+         ticking thread each time. At 5 ms it wakes 0.4-0.6 times a tick; the sim's CPU per tick went from 250
+         to 160 us, and a fast rig running on with the monitor recording from 36 to 45 sim s per wall s (medians
+         of 5 runs each, alternating; `freefall bench monitor` prints both figures). A sample lost on loopback
+         is asked for at the next announcement as before; only a request that comes within 5 ms of the sending
+         waits for the announcement after. -->
     <data_writer profile_name="freefall_writer" is_default_profile="true">
       <times>
         <heartbeatPeriod><sec>0</sec><nanosec>20000000</nanosec></heartbeatPeriod>
+        <nackSupressionDuration><sec>0</sec><nanosec>5000000</nanosec></nackSupressionDuration>
       </times>
     </data_writer>
     <data_reader profile_name="freefall_reader" is_default_profile="true">
