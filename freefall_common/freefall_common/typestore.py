@@ -1,6 +1,7 @@
 """The rig's message types for rosbags (no rclpy import): the stock ROS 2 Jazzy typestore with the installed
 ``freefall_interfaces`` definitions registered, the one definition of them. The monitor decodes the states with
-it and writes its bags; the sim encodes its states with it (both faster than rclpy's message classes)."""
+decoders generated from it (``freefall_monitor.decoding``) and writes its bags with it; the sim encodes its
+states with it (both faster than rclpy's message classes)."""
 
 from __future__ import annotations
 

@@ -48,7 +48,6 @@ from freefall_common.ros import (
     time_msg,
 )
 from freefall_common.stamps import nanoseconds
-from freefall_common.typestore import rig_typestore
 from freefall_interfaces.msg import (
     ExtensionReport,
     FaultCommand,
@@ -62,6 +61,7 @@ from freefall_interfaces.msg import (
 from freefall_interfaces.srv import Record
 from freefall_monitor.bag import qos_profile
 from freefall_monitor.checks import LIMITS_STATUS, GearVerdict, Report, State, limits_status_values
+from freefall_monitor.decoding import rig_decoders
 from freefall_monitor.intake import Intake
 from freefall_monitor.monitor import Monitor, Watchdog
 from freefall_monitor.recorder import BagRecorder, RecorderError
@@ -176,7 +176,7 @@ class MonitorNode(Node):
         record_at_start = declare_flag(self, "record", True, "start recording at node start")
         refuse_unknown_overrides(self)
         self.monitor = Monitor(limits, disagree)
-        self._decode = rig_typestore().deserialize_cdr  # (CDR bytes, type name) -> a state for the checks
+        self._decode = rig_decoders().decode  # (CDR bytes, type name) -> a state for the checks
         self.recorder: BagRecorder | None = None
         self._resolved = {topic: self.resolve_topic_name(topic) for topic in RECORDED_TOPICS}
         self._last_ts = 0  # ns, the last log time given

@@ -23,8 +23,8 @@ from mcap.records import Channel, Chunk, ChunkIndex, Message, MessageIndex, Sche
 from mcap.stream_reader import StreamReader, breakup_chunk
 from rosbags.rosbag2 import Reader
 
-from freefall_common.typestore import rig_typestore
 from freefall_monitor.bag import EXTENSIONS, METADATA
+from freefall_monitor.decoding import rig_decoders
 
 __all__ = ["Damage", "RecordingError", "Scan", "bag_info", "messages", "read_messages", "recording_files"]
 
@@ -306,9 +306,9 @@ def read_messages(
     path: Path, topics: set[str] | None = None, scan: Scan | None = None
 ) -> Iterator[tuple[str, int, Any]]:
     """``(topic, log time ns, deserialized message)`` of every readable message of a recording, in order."""
-    store = rig_typestore()
+    decode = rig_decoders().decode
     for message in messages(path, topics, scan):
-        yield message.topic, message.log_time_ns, store.deserialize_cdr(message.data, message.msgtype)
+        yield message.topic, message.log_time_ns, decode(message.data, message.msgtype)
 
 
 def bag_info(path: Path) -> dict[str, Any]:

@@ -9,13 +9,11 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from rosbags.typesys.store import Typestore
-
 from freefall_common import names
 from freefall_common.gears import DEFAULT_LIMITS, GEAR_IDS
 from freefall_common.limits import GearLimits
-from freefall_common.typestore import rig_typestore
 from freefall_monitor.checks import Report, State, limits_from_diagnostics, stamp_of
+from freefall_monitor.decoding import rig_decoders
 from freefall_monitor.monitor import Monitor
 from freefall_monitor.reading import Damage, RawMessage, Scan, messages
 
@@ -44,7 +42,6 @@ def replay(path: Path, limits: dict[str, GearLimits] | None = None, disagree_tim
 
     One pass over the recording: the messages before the recorded limits wait for them (the monitor publishes
     them when it starts), then go to the monitor in their order, as do all after them."""
-    store = rig_typestore()
     result = Replay()
     result.series = {"time": list[float]()} | {
         f"{g}.{f}": [] for g in GEAR_IDS for f in SERIES_FIELDS + PRESSURE_FIELDS
@@ -55,30 +52,30 @@ def replay(path: Path, limits: dict[str, GearLimits] | None = None, disagree_tim
     scan = Scan("", [])
     for message in messages(path, topics if monitor is not None else topics | {names.DIAGNOSTICS}, scan):
         if message.topic == names.DIAGNOSTICS:
-            found = None if monitor is not None else limits_from_diagnostics([_decoded(store, message)])
+            found = None if monitor is not None else limits_from_diagnostics([_decoded(message)])
             if found is not None:
                 monitor = Monitor(found, disagree_time)
-                _feed_all(monitor, result, store, waiting)
+                _feed_all(monitor, result, waiting)
         elif monitor is None:
             waiting.append(message)
         else:
-            _feed(monitor, result, message.topic, _decoded(store, message))
+            _feed(monitor, result, message.topic, _decoded(message))
     if monitor is None:  # no limits recorded
         monitor = Monitor(dict(DEFAULT_LIMITS), disagree_time)
-        _feed_all(monitor, result, store, waiting)
+        _feed_all(monitor, result, waiting)
     result.limits = monitor.limits
     result.damage, result.incomplete = scan.damage, scan.incomplete
     return result
 
 
-def _decoded(store: Typestore, message: RawMessage) -> State:
-    return store.deserialize_cdr(message.data, message.msgtype)
+def _decoded(message: RawMessage) -> State:
+    return rig_decoders().decode(message.data, message.msgtype)
 
 
-def _feed_all(monitor: Monitor, result: Replay, store: Typestore, waiting: list[RawMessage]) -> None:
+def _feed_all(monitor: Monitor, result: Replay, waiting: list[RawMessage]) -> None:
     """The messages that waited for the limits, in their order (``waiting`` is emptied)."""
     for message in waiting:
-        _feed(monitor, result, message.topic, _decoded(store, message))
+        _feed(monitor, result, message.topic, _decoded(message))
     waiting.clear()
 
 
