@@ -110,3 +110,25 @@ def test_bench_nodes_lone_fast_sim_times_the_models_extension(node_process, ros_
     offline = max(g.extension_time for g in run_extension(params, params.nominal_flight()).gears.values())
     assert abs(run["simulated_s"] - offline) <= 1e-9  # (release + extension time) - held: rounding only
     assert 0 < run["wall_s"] <= run["client_wall_s"]
+
+
+def test_bench_monitors_fast_run_times_the_models_extension_and_counts_its_costs():
+    """The fast run with the monitor recording: the simulated time is the offline model's nominal extension,
+    the bag holds every tick, and the costs per tick of the rig running on name each of its processes (their
+    pids from the rig) and the sim's DDS event thread."""
+    import psutil
+
+    from freefall_cli.bench import _fast_recording
+    from freefall_sim.model import load_nominal
+    from freefall_sim.model.extension import run_extension
+
+    run = _fast_recording()
+    params = load_nominal()
+    offline = max(g.extension_time for g in run_extension(params, params.nominal_flight()).gears.values())
+    assert abs(run["simulated_s"] - offline) <= 1e-9
+    assert run["recorded_states"] == run["ticks"] > offline / 0.01
+    assert set(run["cpu_us_per_tick"]) == {"sim", "monitor", "client"}
+    assert all(cost > 0 for cost in run["cpu_us_per_tick"].values())
+    assert run["sim_event_thread_wakes_per_tick"] > 0  # its writers' timers run there: the thread was found
+    assert run["steady_sim_seconds_per_wall_second"] > 0
+    assert not [p for p in psutil.Process().children(recursive=True) if "_node" in " ".join(p.cmdline())]

@@ -242,6 +242,17 @@ class Rig:
                     raise RigError(refusals[-1].strip())
                 raise RigError(f"{name} exited ({node.returncode}); the end of its log:\n{log[-2000:]}")
 
+    @property
+    def node_pids(self) -> dict[str, int]:
+        """Process id of each node the rig runs as a process of its own (``sim``, ``monitor``; none in process)."""
+        return {
+            which: node.pid
+            for node in self._nodes
+            if isinstance(node, NodeProcess)
+            for which, (_, executable) in names.EXECUTABLES.items()
+            if Path(node.argv[0]).name == executable
+        }
+
     # ----- commands ---------------------------------------------------------------------------------
     @property
     def domain_id(self) -> int:

@@ -19,6 +19,7 @@ from typing import TYPE_CHECKING
 if TYPE_CHECKING:
     from freefall_rig.client import RigClient
     from freefall_rig.launching import DomainLease, NodeProcess
+    from freefall_rig.rig import Rig
 
 # By default each line of ``bench model`` runs its extension for at least this long (s of wall time), however
 # many runs that takes: a compiled extension lasts 2-6 ms, and the median of 5 of them is whatever the machine
@@ -471,6 +472,11 @@ def bench_monitor(repeat: int) -> dict:
         f"  rig recorder (0.5 s chunk flush) {writer_figures['rig_recorder_msgs_per_s']:,.0f} msg/s; plain rosbags "
         f"writer {writer_figures['plain_rosbags_writer_msgs_per_s']:,.0f} msg/s (ratio {writer_figures['ratio']:.2f})"
     )
+    decode = _decode_figures(repeat)
+    print(
+        f"  RigState decode (a real state): the monitor's decoder {decode['rig_decoder_us']:.1f} us, rosbags' "
+        f"{decode['rosbags_us']:.1f} us (rosbags / rig = {decode['ratio']:.2f})"
+    )
     with node_logs() as log_dir, lease_domain() as lease:
         monitor = NodeProcess(
             [executable("monitor"), "--ros-args", "-p", f"bag_dir:={log_dir}"],
@@ -512,6 +518,12 @@ def bench_monitor(repeat: int) -> dict:
         f"the sim had the release: {fast['resume_s'] * 1000:.0f} ms); "
         f"{fast['recorded_states']} states recorded of {fast['ticks']} ticks"
     )
+    cost = fast["cpu_us_per_tick"]
+    print(
+        f"  running on after the report: {fast['steady_sim_seconds_per_wall_second']:.1f} sim s per wall s; CPU per "
+        f"tick: sim {cost['sim']:.0f} us, monitor {cost['monitor']:.0f} us, client {cost['client']:.0f} us; the "
+        f"sim's DDS event thread woke {fast['sim_event_thread_wakes_per_tick']:.2f} times a tick"
+    )
     floor = _transport_floor(2, repeat)
     share = fast["sim_seconds_per_wall_second"] / floor["sim_seconds_per_wall_second"]
     print(
@@ -528,6 +540,7 @@ def bench_monitor(repeat: int) -> dict:
     }
     return {
         "writer": writer_figures,
+        "decode": decode,
         "monitor_cpu_percent": cpu,
         "monitor_cpu_percent_runs": shares,
         "fast": fast,
@@ -536,6 +549,28 @@ def bench_monitor(repeat: int) -> dict:
         "fast_share_of_floor": share,
         "targets": targets,
     }
+
+
+def _decode_figures(repeat: int, count: int = 5000) -> dict:
+    """Microseconds a real RigState (the nominal rig's first, as the sim encodes it) takes to decode: the
+    monitor's decoders against rosbags' deserializer, alternating, medians of ``repeat`` runs of ``count``."""
+    import time
+
+    from freefall_cli.transport_floor import tick_payloads
+    from freefall_common.names import RIG_STATE, TOPIC_TYPES
+    from freefall_common.typestore import rig_typestore
+    from freefall_monitor.decoding import rig_decoders
+
+    data, typename = tick_payloads()[0][RIG_STATE], TOPIC_TYPES[RIG_STATE]
+    runs: dict[str, list[float]] = {"rig_decoder_us": [], "rosbags_us": []}
+    for _ in range(repeat):
+        for key, decode in (("rig_decoder_us", rig_decoders().decode), ("rosbags_us", rig_typestore().deserialize_cdr)):
+            began = time.perf_counter()
+            for _ in range(count):
+                decode(data, typename)
+            runs[key].append((time.perf_counter() - began) / count * 1e6)
+    figures = {key: statistics.median(values) for key, values in runs.items()}
+    return {**figures, "ratio": figures["rosbags_us"] / figures["rig_decoder_us"]}
 
 
 FLOOR_TICKS = 5000  # ticks a transport-floor run sends (50 s of sim time at the default tick)
@@ -582,10 +617,11 @@ def _transport_floor(readers: int, repeat: int, ticks: int = FLOOR_TICKS) -> dic
 
 
 def _fast_recording() -> dict:
-    """Both nodes in fast mode, the monitor recording: one extension's sim seconds per wall second (from the
-    sim resuming with the release to the monitor's report; the resume, in it, waits until the sim has the
-    release), and how many of the sim's ticks the bag holds (every one, from the first tick to the report).
-    The bag is removed."""
+    """Both nodes in fast mode, the monitor recording: one extension's sim seconds per wall second (held, once
+    the monitor has judged the run-up: from the sim resuming with the release to the monitor's report; the
+    resume, in it, waits until the sim has the release), the costs per tick of the rig running on after it
+    (:func:`_fast_cost_per_tick`), and how many of the sim's ticks the bag holds (every one, from the first tick
+    to the end). The bag is removed."""
     import shutil
     import tempfile
     import time
@@ -602,6 +638,9 @@ def _fast_recording() -> dict:
             # held, the release is stamped for the sim time it holds at: the extension starts as the ticking
             # resumes (a release sent to a sim running free lands some ticks after any reading of its time)
             released_at = rig.hold()
+            # the monitor trails a free-running sim by up to fast_max_lead: what it has still to judge of the run-up
+            # would be timed as part of the extension
+            rig.wait_monitor_time(released_at)
             rig.release(at=released_at)
             began = time.monotonic()
             rig.resume()
@@ -609,6 +648,7 @@ def _fast_recording() -> dict:
             report = rig.wait_report()
             wall = time.monotonic() - began
             locked_at = max(stamp_seconds(event.lock_time) for event in report.events)
+            per_tick = _fast_cost_per_tick(rig)
         stamps = [stamp_seconds(m.header.stamp) for _, _, m in read_messages(work / "bag", {RIG_STATE})]
     finally:
         shutil.rmtree(work, ignore_errors=True)  # ~1.5 MB a run, left in /tmp before
@@ -621,6 +661,48 @@ def _fast_recording() -> dict:
         "sim_seconds_per_wall_second": (locked_at - released_at) / wall,
         "recorded_states": len(set(stamps)),
         "ticks": ticks,
+        **per_tick,
+    }
+
+
+COST_WINDOW = 2.0  # s of wall time over which _fast_cost_per_tick counts
+
+
+def _fast_cost_per_tick(rig: Rig) -> dict:
+    """A fast rig running on (the monitor recording): the CPU time per tick of the sim, of the monitor and of
+    this process (the rig's client), and how often per tick the sim's Fast DDS event thread woke (it runs the
+    writers' timers), over COST_WINDOW s."""
+    import os
+    import time
+
+    import psutil
+
+    pids = rig.node_pids
+    processes = {
+        "sim": psutil.Process(pids["sim"]),
+        "monitor": psutil.Process(pids["monitor"]),
+        "client": psutil.Process(),
+    }
+
+    def cpu() -> dict[str, float]:
+        return {name: sum(process.cpu_times()[:2]) for name, process in processes.items()}
+
+    def event_thread_wakes() -> int:  # voluntary context switches of the sim's dds.ev.* threads
+        total, tasks = 0, f"/proc/{pids['sim']}/task"
+        for tid in os.listdir(tasks):
+            with open(f"{tasks}/{tid}/comm") as comm, open(f"{tasks}/{tid}/status") as status:
+                if comm.read().startswith("dds.ev"):
+                    total += next(int(line.split()[1]) for line in status if line.startswith("voluntary_ctxt"))
+        return total
+
+    before, wakes, sim_before = cpu(), event_thread_wakes(), rig.sim_now()
+    time.sleep(COST_WINDOW)
+    after, wakes, sim_after = cpu(), event_thread_wakes() - wakes, rig.sim_now()
+    ticks = (sim_after - sim_before) / 0.01  # the sim's default tick
+    return {
+        "cpu_us_per_tick": {name: (after[name] - before[name]) / ticks * 1e6 for name in processes},
+        "sim_event_thread_wakes_per_tick": wakes / ticks,
+        "steady_sim_seconds_per_wall_second": (sim_after - sim_before) / COST_WINDOW,
     }
 
 
