@@ -101,6 +101,11 @@ EXECUTOR_WAKE_INTERVAL = 0.005
 # the state that caused it (half the indications' period); their stamps, and every time judged, are the states'.
 # bench monitor (100 Hz with recording, median of 5 extensions): 11.7 % of a core without the rest, 7.4 % with it.
 INTAKE_INTERVAL = 0.05
+# Under sim time (fast and lockstep modes) the rest is shorter: a fast sim ticks at kHz, the monitor judges a tick
+# faster than the sim makes it, so it catches up and rests, and the report on the lock tick waited up to the
+# rest: 2-3 s of sim time at 50 ms. A fast extension (held, released, resumed, to the report), 3 x 5 runs each,
+# alternating: 30.7 -> 36.0, 32.7 -> 36.5, 28.0 -> 31.3 sim s per wall s with 5 ms.
+SIM_TIME_INTAKE_INTERVAL = 0.005
 
 
 def qos_of(profile: QoSProfile) -> dict[str, Any]:
@@ -204,7 +209,7 @@ class MonitorNode(Node):
             self._on_message,
             self._lock,
             on_failure=intake_failed.trigger,
-            min_interval=INTAKE_INTERVAL,
+            min_interval=SIM_TIME_INTAKE_INTERVAL if self.get_clock().ros_time_is_active else INTAKE_INTERVAL,
         )
         self.create_service(Record, names.RECORD, self._on_record)
         # The periodic work runs on the intake's thread (it wakes for the states anyway), on the monotonic clock:
