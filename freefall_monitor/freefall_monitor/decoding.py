@@ -47,7 +47,7 @@ WIDTHS = {typ: struct.calcsize("<" + code) for typ, code in CODES.items()}  # by
 HEADER = 4  # bytes of CDR encapsulation before the payload; alignment counts from the payload's start
 LITTLE_ENDIAN = b"\x00\x01"  # CDR_LE (rosbags reads CDR_BE too, and nothing else)
 
-Decoder = Callable[[bytes], Any]
+Decoder = Callable[[bytes | bytearray | memoryview], Any]
 
 
 class _Writer:
@@ -204,7 +204,9 @@ def compile_decoder(store: Typestore, typename: str) -> Decoder:
     }
     decode = namespace[_compile(typename, store, namespace, {})]
 
-    def decoder(rawdata: bytes) -> Any:
+    def decoder(rawdata: bytes | bytearray | memoryview) -> Any:
+        if not isinstance(rawdata, bytes):
+            rawdata = bytes(rawdata)  # the generated code slices strings out and decodes them
         if rawdata[:2] != LITTLE_ENDIAN:
             return store.deserialize_cdr(rawdata, typename)  # rosbags says what is wrong with it
         try:
@@ -225,7 +227,7 @@ class Decoders:
         self.store = store
         self._decoders: dict[str, Decoder] = {}
 
-    def decode(self, rawdata: bytes, typename: str) -> Any:
+    def decode(self, rawdata: bytes | bytearray | memoryview, typename: str) -> Any:
         """The message ``rawdata`` (CDR, with its encapsulation header) holds, of type ``typename``."""
         decoder = self._decoders.get(typename)
         if decoder is None:

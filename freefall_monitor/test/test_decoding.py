@@ -186,6 +186,15 @@ def test_a_damaged_byte_is_refused_as_rosbags_refuses_it(store: Typestore, typen
     assert refused > 0
 
 
+def test_any_buffer_is_decoded(store: Typestore):
+    """rosbags takes bytes, bytearrays and memoryviews (a reader's buffer): so do the decoders."""
+    decoders = Decoders(store)
+    data = bytes(store.serialize_cdr(message(store, CONSTRUCT_TYPE, random.Random(4)), CONSTRUCT_TYPE))
+    expected = store.deserialize_cdr(data, CONSTRUCT_TYPE)
+    for buffer in (bytearray(data), memoryview(data)):
+        assert same(decoders.decode(buffer, CONSTRUCT_TYPE), expected)
+
+
 def test_big_endian_data_goes_to_rosbags(store: Typestore):
     rng = random.Random(3)
     decoders = Decoders(store)
