@@ -88,6 +88,15 @@ def test_a_benchmarks_node_logs_are_removed_after_it_and_kept_when_it_fails(caps
         shutil.rmtree(failed, ignore_errors=True)
 
 
+def offline_nominal_extension() -> float:
+    """s from the release to the last gear's solver-located lock, the model alone (no ROS)."""
+    from freefall_sim.model import load_nominal
+    from freefall_sim.model.extension import run_extension
+
+    params = load_nominal()
+    return max(g.extension_time for g in run_extension(params, params.nominal_flight()).gears.values())
+
+
 def test_bench_nodes_lone_fast_sim_times_the_models_extension(node_process, ros_domain):
     """Held, released at the held time and resumed, the lone fast sim simulates the offline model's nominal
     extension (from the held time to the last solver-located lock), and its wall time ends no later than the
@@ -96,8 +105,6 @@ def test_bench_nodes_lone_fast_sim_times_the_models_extension(node_process, ros_
     from freefall_common import names
     from freefall_rig.client import RigClient
     from freefall_rig.launching import node_executable
-    from freefall_sim.model import load_nominal
-    from freefall_sim.model.extension import run_extension
 
     node_process([node_executable(*names.EXECUTABLES["sim"]), "--ros-args", "-p", "mode:=fast"], name="sim")
     client = RigClient(ros_domain, name="bench_client")
@@ -106,9 +113,9 @@ def test_bench_nodes_lone_fast_sim_times_the_models_extension(node_process, ros_
         run = _lone_fast_extension(client)
     finally:
         client.close()
-    params = load_nominal()
-    offline = max(g.extension_time for g in run_extension(params, params.nominal_flight()).gears.values())
-    assert abs(run["simulated_s"] - offline) <= 1e-9  # (release + extension time) - held: rounding only
+    assert (
+        abs(run["simulated_s"] - offline_nominal_extension()) <= 1e-9
+    )  # (release + extension time) - held: rounding only
     assert 0 < run["wall_s"] <= run["client_wall_s"]
 
 
@@ -119,12 +126,9 @@ def test_bench_monitors_fast_run_times_the_models_extension_and_counts_its_costs
     import psutil
 
     from freefall_cli.bench import _fast_recording
-    from freefall_sim.model import load_nominal
-    from freefall_sim.model.extension import run_extension
 
     run = _fast_recording()
-    params = load_nominal()
-    offline = max(g.extension_time for g in run_extension(params, params.nominal_flight()).gears.values())
+    offline = offline_nominal_extension()
     assert abs(run["simulated_s"] - offline) <= 1e-9
     assert run["recorded_states"] == run["ticks"] > offline / 0.01
     assert set(run["cpu_us_per_tick"]) == {"sim", "monitor", "client"}

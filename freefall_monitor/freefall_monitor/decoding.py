@@ -50,6 +50,13 @@ LITTLE_ENDIAN = b"\x00\x01"  # CDR_LE (rosbags reads CDR_BE too, and nothing els
 Decoder = Callable[[bytes | bytearray | memoryview], Any]
 
 
+def _primitive(typ: str) -> str:
+    """``typ`` if it is a primitive these decoders read (rosbags' own), else SerdeError."""
+    if typ not in CODES:
+        raise SerdeError(f"{typ}: not a primitive of CDR as rosbags reads it")
+    return typ
+
+
 class _Writer:
     """Source lines of one generated function, with the runs of fixed-size fields still to be read."""
 
@@ -73,10 +80,8 @@ class _Writer:
         self.lines.append("    " * indent + line)
 
     def primitive(self, typ: str) -> str:
-        if typ not in CODES:
-            raise SerdeError(f"{typ}: not a primitive of CDR as rosbags reads it")
         name = self.variable()
-        self._run.append((name, typ))
+        self._run.append((name, _primitive(typ)))
         return name
 
     def build(self, line: str) -> None:
@@ -139,8 +144,8 @@ def _field(writer: _Writer, desc: tuple, store: Typestore, decoders: dict[str, s
         return _inline(writer, detail, store, decoders)
     subdesc, length = detail
     element = subdesc[1][0] if subdesc[0] == Nodetype.BASE else None  # a primitive or a string, else a message
-    if element is not None and element != "string" and element not in CODES:
-        raise SerdeError(f"{element}: not a primitive of CDR as rosbags reads it")
+    if element is not None and element != "string":
+        _primitive(element)
     writer.flush()
     name = writer.variable()
     if kind == Nodetype.ARRAY:

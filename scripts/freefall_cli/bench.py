@@ -627,6 +627,7 @@ def _fast_recording() -> dict:
     import time
     from pathlib import Path
 
+    from freefall_cli.transport_floor import TICK_PERIOD
     from freefall_common.names import RIG_STATE
     from freefall_monitor.reading import read_messages
     from freefall_rig.client import stamp_seconds
@@ -652,8 +653,7 @@ def _fast_recording() -> dict:
         stamps = [stamp_seconds(m.header.stamp) for _, _, m in read_messages(work / "bag", {RIG_STATE})]
     finally:
         shutil.rmtree(work, ignore_errors=True)  # ~1.5 MB a run, left in /tmp before
-    tick = 0.01  # s, the sim's default tick
-    ticks = round((max(stamps) - min(stamps)) / tick) + 1
+    ticks = round((max(stamps) - min(stamps)) / TICK_PERIOD) + 1
     return {
         "simulated_s": locked_at - released_at,
         "wall_s": wall,
@@ -677,6 +677,8 @@ def _fast_cost_per_tick(rig: Rig) -> dict:
 
     import psutil
 
+    from freefall_cli.transport_floor import TICK_PERIOD
+
     pids = rig.node_pids
     processes = {
         "sim": psutil.Process(pids["sim"]),
@@ -695,13 +697,13 @@ def _fast_cost_per_tick(rig: Rig) -> dict:
                     total += next(int(line.split()[1]) for line in status if line.startswith("voluntary_ctxt"))
         return total
 
-    before, wakes, sim_before = cpu(), event_thread_wakes(), rig.sim_now()
+    before, wakes_before, sim_before = cpu(), event_thread_wakes(), rig.sim_now()
     time.sleep(COST_WINDOW)
-    after, wakes, sim_after = cpu(), event_thread_wakes() - wakes, rig.sim_now()
-    ticks = (sim_after - sim_before) / 0.01  # the sim's default tick
+    after, wakes_after, sim_after = cpu(), event_thread_wakes(), rig.sim_now()
+    ticks = (sim_after - sim_before) / TICK_PERIOD
     return {
         "cpu_us_per_tick": {name: (after[name] - before[name]) / ticks * 1e6 for name in processes},
-        "sim_event_thread_wakes_per_tick": wakes / ticks,
+        "sim_event_thread_wakes_per_tick": (wakes_after - wakes_before) / ticks,
         "steady_sim_seconds_per_wall_second": (sim_after - sim_before) / COST_WINDOW,
     }
 
