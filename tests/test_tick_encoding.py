@@ -94,6 +94,43 @@ def test_a_template_writes_one_byte_fields_between_wide_ones(phase, up, down):
         CdrTemplate(gear, "Bd", fill_no_phase)
 
 
+@pytest.mark.parametrize("dirty", range(1, 6))
+def test_a_padding_byte_that_turns_on_once_is_not_a_slot(monkeypatch, dirty):
+    """rclpy leaves CDR's alignment padding as its buffer held it: here the padding byte after a GearState's
+    phase reads 1 in one serialization (the ``dirty``-th) of those a template is built from. It is not taken
+    for a one-byte slot: a fill that never writes the phase is refused, and the phase slot is found where the
+    phase is. (Before the slots were switched twice, the second serialization's chance byte was taken: a
+    fresh clone's CI run failed on the refusal once.)"""
+    import freefall_sim.cdr as cdr
+    from freefall_interfaces.msg import GearState
+
+    gear = GearState(gear_id="nose_gear")
+    phase_at = serialize_message(gear).index(b"nose_gear") + len(b"nose_gear") + 1  # after the terminator
+    calls = []
+
+    def once_dirty(msg):
+        data = bytearray(serialize_message(msg))
+        calls.append(len(calls))
+        data[phase_at + 1] = 1 if len(calls) == dirty else 0  # padding: up to the 8-aligned angle
+        return bytes(data)
+
+    monkeypatch.setattr(cdr, "serialize_message", once_dirty)
+
+    def fill_no_phase(values):
+        gear.angle = values[1]
+
+    with pytest.raises(ValueError, match="slot 0"):
+        CdrTemplate(gear, "Bd", fill_no_phase)
+
+    def fill(values):
+        gear.phase, gear.angle = int(values[0]), values[1]
+
+    calls.clear()
+    template = CdrTemplate(gear, "Bd", fill)
+    decoded = deserialize_message(template.encode((7, -0.25)), GearState)
+    assert (decoded.phase, decoded.angle, decoded.gear_id) == (7, -0.25, "nose_gear")
+
+
 def test_a_template_writes_a_number_shared_by_several_fields_everywhere():
     from visualization_msgs.msg import Marker, MarkerArray
 

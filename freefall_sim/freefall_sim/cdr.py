@@ -69,8 +69,7 @@ class CdrTemplate:
         places: list[tuple[int, str, int]] = []  # (offset, format, slot)
         for slot, (fmt, value) in enumerate(zip(formats, sentinels)):
             if fmt in NARROW_FORMATS:
-                fill([1 if k == slot else v for k, v in enumerate(sentinels)])
-                offsets = _turned_on(data, serialize_message(msg))
+                offsets = _switched(msg, fill, sentinels, [1 if k == slot else v for k, v in enumerate(sentinels)])
             else:
                 offsets = _find_all(data, struct.pack(order + fmt, value))
             if not offsets:
@@ -114,6 +113,25 @@ def _compiled(
         constants.append(data[at:])
     # the 4-byte encapsulation header is always a constant, so there are at least two picks (a tuple)
     return struct.Struct(order + "".join(layout)), operator.itemgetter(*picks), tuple(constants)
+
+
+SWITCHES = 2  # times a one-byte slot is switched on and off again to find it
+
+
+def _switched(
+    msg: object, fill: Callable[[Sequence[Number]], None], off: Sequence[Number], on: Sequence[Number]
+) -> tuple[int, ...]:
+    """The offsets of the bytes that are 0 with ``off`` filled and 1 with ``on``, in each of SWITCHES switches:
+    rclpy leaves the alignment padding as its buffer held it, and a padding byte can turn from 0 to 1 once by
+    chance (a template then found a slot for a field its ``fill`` never sets)."""
+    found: set[int] | None = None
+    for _ in range(SWITCHES):
+        fill(off)
+        before = serialize_message(msg)
+        fill(on)
+        turned = set(_turned_on(before, serialize_message(msg)))
+        found = turned if found is None else found & turned
+    return tuple(sorted(found or ()))
 
 
 def _turned_on(off: bytes, on: bytes) -> tuple[int, ...]:
