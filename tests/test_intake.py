@@ -15,7 +15,7 @@ from rclpy.qos import QoSProfile, ReliabilityPolicy
 from rclpy.serialization import deserialize_message
 from std_msgs.msg import String
 
-from freefall_common.reader import TAKE_LIMIT, _Periodic
+from freefall_common.reader import TAKE_LIMIT, Batch, Reader, _Periodic
 from freefall_monitor.intake import Intake
 from freefall_rig.launching import lease_domain
 
@@ -135,6 +135,37 @@ def test_an_intake_that_rests_does_not_rest_while_behind_and_stops_in_the_middle
         stopped_in = time.monotonic() - began
     assert received == [str(k) for k in range(backlog)]
     assert stopped_in < 5.0, f"stop() took {stopped_in:.1f} s"
+
+
+def test_a_topic_read_with_no_limit_hands_its_whole_backlog_over_in_one_wake_up(nodes):
+    """The rig's client reads the states so: the newest state it holds is the newest received, however far its
+    reader fell behind (the other topic still gives TAKE_LIMIT a wake-up)."""
+    listener, talker = nodes
+    batches: list[dict[str, list[str]]] = []
+
+    def keep(batch: Batch) -> None:
+        batches.append({topic: [deserialize_message(data, String).data for data, _ in taken] for topic, taken in batch})
+
+    reader = Reader(listener, keep)
+    (unlimited, _), (limited, _) = TOPICS
+    reader.subscribe(String, unlimited, 1000, raw=True, limit=None)
+    reader.subscribe(String, limited, 1000, raw=True)
+    publishers = {topic: talker.create_publisher(String, topic, 1000) for topic, _ in TOPICS}
+    wait_until(lambda: all(p.get_subscription_count() for p in publishers.values()), "match")
+    backlog = 3 * TAKE_LIMIT + 7
+    for k in range(backlog):
+        for publisher in publishers.values():
+            publisher.publish(String(data=str(k)))
+    for publisher in publishers.values():
+        assert publisher.wait_for_all_acked(Duration(seconds=10))
+    reader.start()
+    try:
+        wait_until(lambda: sum(len(b.get(limited, [])) for b in batches) == backlog, "the limited topic's backlog")
+    finally:
+        reader.stop()
+    assert batches[0][unlimited] == [str(k) for k in range(backlog)]
+    assert batches[0][limited] == [str(k) for k in range(TAKE_LIMIT)]
+    assert all(unlimited not in b for b in batches[1:])
 
 
 def test_periodic_work_runs_on_the_intakes_thread_under_its_lock_with_no_message_coming(nodes):

@@ -50,7 +50,7 @@ def test_fast_mode_holds_within_its_lead_of_a_stalled_monitor_then_runs_free(rig
     os.kill(monitor.pid, signal.SIGSTOP)
     try:
         time.sleep(0.3)  # the sim reaches its hold; less than its 1 s of patience
-        held = rig.sim_now()  # from /clock, which the client takes as it comes
+        held = rig.sim_now()  # the newest state: the client takes every state waiting at each wake-up
         # The monitor sends nothing more: the sim held within its lead of the last indication it sent. That one
         # may still be on its way to the client (behind a 1000 Hz sim's states on a busy machine), so wait for it;
         # a sim that ran past its lead leaves no indication that close, and the wait fails.

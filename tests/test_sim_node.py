@@ -30,7 +30,7 @@ def start_sim(node_process, ros_domain):
         args = [f"mode:={mode}"] + [f"{k}:={v}" for k, v in params.items()]
         argv = [*wrapper, str(SIM_NODE), "--ros-args"] + [a for arg in args for a in ("-p", arg)]
         proc = node_process(argv, name="sim")
-        client = RigClient(ros_domain)
+        client = RigClient(ros_domain, clock=True)  # a test of the sim's /clock reads it
         clients.append(client)
         if mode == "lockstep":
             client.wait_for(lambda: client.node.count_publishers(names.RIG_STATE) > 0, 20, "freefall_sim")

@@ -5,10 +5,10 @@ handlers, each publisher's event handlers, the services, the timers) on every wa
 paid once a message by a topic that comes at a fast sim's tick rate (1-3 kHz). A :class:`Reader`'s
 subscriptions belong to a callback group the executor never runs; one thread waits on them alone (the binding
 rclpy's own ``wait_for_message`` waits with) and on each wake-up takes every waiting message of every topic, up to
-:data:`TAKE_LIMIT` a topic, and hands them over in one batch. The same thread can run periodic work
-(:meth:`Reader.every`): a wake-up of a thread that wakes for the messages anyway costs less than one of the
-executor, which rebuilds its wait set in Python each time (0.2-0.7 ms of CPU; the monitor's 10 Hz timers were
-2 % of a core).
+:data:`TAKE_LIMIT` a topic (each one, for a topic subscribed with no limit), and hands them over in one batch.
+The same thread can run periodic work (:meth:`Reader.every`): a wake-up of a thread that wakes for the
+messages anyway costs less than one of the executor, which rebuilds its wait set in Python each time (0.2-0.7
+ms of CPU; the monitor's 10 Hz timers were 2 % of a core).
 
 A wake-up costs 0.1-0.2 ms of CPU whatever it takes: after a few milliseconds asleep, rclpy, rcl and Fast DDS
 run from cold caches (one raw take costs 90-120 us after a 2 ms sleep, 8 us back to back). A reader that need
@@ -91,7 +91,7 @@ class Reader:
         self._node, self._handle, self._on_failure = node, handle, on_failure
         self._min_interval_ns = round(min_interval * 1e9)
         self._group = _NotByTheExecutor()
-        self._subscriptions: list[tuple[str, Subscription]] = []
+        self._subscriptions: list[tuple[str, Subscription, int | None]] = []  # (topic, subscription, take limit)
         self._periodic: list[_Periodic] = []
         self.failure: Exception | None = None  # what ended the thread, for the owner to raise
         self.wake_ups = 0  # wake-ups that found a message
@@ -99,8 +99,12 @@ class Reader:
         self._stopping = threading.Event()  # set by stop(): ends a rest at once
         self._thread = threading.Thread(target=self._run, name=name, daemon=True)
 
-    def subscribe(self, msg_class: type, topic: str, qos: QoSProfile | int, raw: bool = False) -> None:
-        """Subscribe to ``topic`` (before :meth:`start`); ``raw``: hand over CDR bytes, not messages."""
+    def subscribe(
+        self, msg_class: type, topic: str, qos: QoSProfile | int, raw: bool = False, limit: int | None = TAKE_LIMIT
+    ) -> None:
+        """Subscribe to ``topic`` (before :meth:`start`); ``raw``: hand over CDR bytes, not messages; ``limit``:
+        at most this many messages a wake-up (None: every one waiting, so that the newest taken is the newest
+        received, however far the thread fell behind)."""
         subscription = self._node.create_subscription(
             msg_class,
             topic,
@@ -110,7 +114,7 @@ class Reader:
             callback_group=self._group,
             event_callbacks=SubscriptionEventCallbacks(use_default_callbacks=False),
         )
-        self._subscriptions.append((topic, subscription))
+        self._subscriptions.append((topic, subscription, limit))
 
     def every(self, period: float, callback: Callable[[], None]) -> None:
         """Call ``callback`` on the reader's thread every ``period`` s of the monotonic clock (before :meth:`start`),
@@ -137,18 +141,21 @@ class Reader:
         try:
             while self._running.is_set() and context.ok():
                 wait_set.clear_entities()
-                for _, subscription in self._subscriptions:
+                for _, subscription, _ in self._subscriptions:
                     wait_set.add_subscription(subscription.handle)
                 wait_set.wait(self._wait_ns())
                 if wait_set.get_ready_entities("subscription"):
                     woke_ns = time.monotonic_ns()
                     self.wake_ups += 1
-                    batch = [
-                        (topic, taken) for topic, sub in self._subscriptions if (taken := take_waiting(sub, TAKE_LIMIT))
-                    ]
+                    behind = False  # a topic gave its limit: more may wait
+                    batch = []
+                    for topic, subscription, limit in self._subscriptions:
+                        if taken := take_waiting(subscription, limit):
+                            batch.append((topic, taken))
+                            behind = behind or len(taken) == limit
                     if batch:
                         self._handle(batch)
-                    if self._min_interval_ns and all(len(taken) < TAKE_LIMIT for _, taken in batch):
+                    if self._min_interval_ns and not behind:
                         self._rest(woke_ns + self._min_interval_ns)
                 self._run_due()
         except Exception as err:  # noqa: BLE001 - any failure ends the thread and is raised by check()
@@ -177,7 +184,7 @@ class Reader:
     def unmatched(self) -> dict[str, tuple[int, int]]:
         """Topics with a publisher discovered but not matched: topic -> (publishers discovered, matched)."""
         found = {}
-        for _, subscription in self._subscriptions:
+        for _, subscription, _ in self._subscriptions:
             discovered, matched = publishers_matched(self._node, subscription)
             if matched < discovered:
                 found[subscription.topic_name] = (discovered, matched)

@@ -188,13 +188,13 @@ def publishers_matched(node: Node, subscription: Subscription) -> tuple[int, int
     return len(node.get_publishers_info_by_topic(subscription.topic_name)), subscription.get_publisher_count()
 
 
-def take_waiting(subscription: Subscription, limit: int) -> list[tuple[object, dict[str, int]]]:
-    """Up to ``limit`` messages waiting on ``subscription``, oldest first, each with its message info (a dict
-    with ``source_timestamp`` and ``received_timestamp``, ns): what the executor would hand its callback one
-    wake-up at a time, taken in one go."""
+def take_waiting(subscription: Subscription, limit: int | None) -> list[tuple[object, dict[str, int]]]:
+    """Up to ``limit`` (None: every one) messages waiting on ``subscription``, oldest first, each with its
+    message info (a dict with ``source_timestamp`` and ``received_timestamp``, ns): what the executor would hand
+    its callback one wake-up at a time, taken in one go."""
     taken: list[tuple[object, dict[str, int]]] = []
     with subscription.handle:
-        while len(taken) < limit:
+        while limit is None or len(taken) < limit:
             message = subscription.handle.take_message(subscription.msg_type, subscription.raw)
             if message is None:
                 break

@@ -2,7 +2,7 @@
 
 :class:`RigClient` runs its own rclpy context on a given domain, keeps every ``RigState`` (and diagnostics,
 indications, lock events, reports) it receives, taken by a reader thread off rclpy's executor (a fast sim sends
-states and ``/clock`` at 1-3 kHz; the states are kept as CDR bytes and each is built the first time it is read),
+states at 1-5 kHz; the states are kept as CDR bytes and each is built the first time it is read),
 and publishes commands; an executor thread serves its service calls. A command
 can carry a stamp (``at=``, seconds of sim time in fast/lockstep mode) so that the sim node applies it exactly at
 that time, whatever the wall-clock timing of the publisher.
@@ -97,9 +97,14 @@ class RigClient:
         namespace: str = "",
         listener: str = names.SIM_NODE,
         min_interval: float = 0.0,
+        clock: bool = False,
     ) -> None:
         """``min_interval``: at least this long (s) from one wake-up of the reader that took messages to the next,
-        unless behind (0: at once; a fast rig's client uses :data:`FAST_MODE_READ_INTERVAL`)."""
+        unless behind (0: at once; a fast rig's client uses :data:`FAST_MODE_READ_INTERVAL`). ``clock``: also
+        read ``/clock`` (:meth:`sim_clock`), which a fast or lockstep sim publishes every tick: one more message a
+        tick for the sim to send and this process to take (in a fast rig recording with the monitor, the sim's CPU
+        per tick 165 -> 126 us and this process's 59 -> 36 us without it; the states alone tell the sim's time as
+        nearly, since each wake-up takes every state waiting)."""
         import rclpy
         from diagnostic_msgs.msg import DiagnosticArray
         from rclpy.executors import SingleThreadedExecutor
@@ -132,8 +137,7 @@ class RigClient:
         self.diagnostics_published: list[float] = []
         self.heartbeats_published: deque[float] = deque(maxlen=HEARTBEATS_KEPT)
         self.states_published: list[float] = []  # the same for each state kept
-        # (time.monotonic(), sim time) of the newest /clock samples: unlike the states, which are all kept and
-        # may queue behind a busy test thread, a depth-1 /clock reader yields the sim's time of nearly now
+        # (time.monotonic(), sim time) of the newest /clock sample (with ``clock``)
         self.clock_samples: deque[tuple[float, float]] = deque(maxlen=1)
         self.context = rclpy.Context()
         rclpy.init(context=self.context, domain_id=domain_id, signal_handler_options=rclpy.SignalHandlerOptions.NO)
@@ -166,9 +170,12 @@ class RigClient:
             (LockEvent, names.LOCK_EVENTS, depth, self.lock_events),
             (ExtensionReport, names.REPORT, LATCHED, self.reports),
             (SimHeartbeat, names.HEARTBEAT, HEARTBEATS_KEPT, self.heartbeats),
-            (Clock, names.CLOCK, 1, None),
+            *([(Clock, names.CLOCK, 1, None)] if clock else []),
         ):
-            self._reader.subscribe(msg_type, topic, qos, raw=topic == names.RIG_STATE)
+            if topic == names.RIG_STATE:  # every state waiting, each wake-up: the newest kept is the newest received
+                self._reader.subscribe(msg_type, topic, qos, raw=True, limit=None)
+            else:
+                self._reader.subscribe(msg_type, topic, qos)
             if store is not None:
                 self._stores[topic] = store
         self._reader.start()
@@ -198,7 +205,8 @@ class RigClient:
                     self._publication_times[topic].extend(info["source_timestamp"] * 1e-9 for _, info in taken)
 
     def sim_clock(self) -> tuple[float, float] | None:
-        """``(time.monotonic(), sim time)`` of the newest /clock received (None in realtime mode: no /clock)."""
+        """``(time.monotonic(), sim time)`` of the newest /clock received (None before one came, in realtime mode,
+        which has no /clock, and for a client made without ``clock``)."""
         with self._lock:
             return self.clock_samples[-1] if self.clock_samples else None
 

@@ -269,12 +269,12 @@ class Rig:
         return stamp_seconds(self.client.latest().header.stamp)
 
     def sim_now(self) -> float:
-        """The sim's time now (s), as nearly as the rig can tell: the newest /clock in fast and lockstep modes
-        (the states may queue behind a busy caller: :attr:`sim_time` can lag), the node clock in realtime."""
+        """The sim's time now (s), as nearly as the rig can tell: the newest state's stamp in fast and lockstep
+        modes (the client's reader takes every state waiting at each wake-up, at most FAST_MODE_READ_INTERVAL s
+        apart), the node clock in realtime."""
         if self.mode == names.REALTIME:
             return time.time()
-        clock = self.client.sim_clock()
-        return self.sim_time if clock is None else max(clock[1], self.sim_time)
+        return self.sim_time
 
     def release(self, gear_ids: Sequence[str] = (), at: float | None = None) -> None:
         """Pull the free-fall handle for ``gear_ids`` (empty = all), now or at stamp time ``at`` (s)."""

@@ -203,7 +203,7 @@ def _start_sim(mode: str, lease: DomainLease, log_dir: Path) -> tuple[NodeProces
         domain_id=lease.domain_id,
         log_path=log_dir / f"sim_{mode}.log",
     ).start()
-    client = RigClient(lease.domain_id, name="bench_client")
+    client = RigClient(lease.domain_id, name="bench_client", clock=True)  # the lone fast extension is timed by /clock
     client.wait_for_sim(timeout=30)
     return proc, client
 
