@@ -15,6 +15,12 @@
         </interfaceWhiteList>
         <!-- Unicast discovery probes participant ports 0..N-1 on 127.0.0.1: room for many nodes per domain. -->
         <maxInitialPeersRange>32</maxInitialPeersRange>
+        <!-- Each socket may queue 4 MB of received datagrams (the system default is 208 KB, and Linux caps the
+             request at net.core.rmem_max). A fast sim sends its readers 25-50 MB/s; at 208 KB a reader's socket
+             overflowed whenever its receiving thread was off the CPU for 1-2 ms, and a busy two-core machine
+             dropped 600 datagrams in five fast extensions and 2,400-3,000 in 3 s of a fast rig running on (each
+             asked for again, at the next announcement); with 4 MB, none in either. -->
+        <receiveBufferSize>4194304</receiveBufferSize>
       </transport_descriptor>
     </transport_descriptors>
     <participant profile_name="freefall_loopback" is_default_profile="true">
