@@ -50,16 +50,13 @@
         </defaultUnicastLocatorList>
       </rtps>
     </participant>
-    <!-- A writer with samples not yet acknowledged announces its history every 5 ms (default 3 s), and a reader
+    <!-- A writer with samples not yet acknowledged announces its history every 20 ms (default 3 s), and a reader
          answers 1 ms after (default 5 ms): a reader asks for a lost sample while the writer still holds it
-         (freefall_sim's fast mode publishes at up to 10 kHz, and a busy reader's socket does drop datagrams), and
-         a writer learns within ~7 ms that its readers have what it sent. The rig's client waits for that before it
-         resumes, steps or resets the sim (so that the commands sent before are applied first): each such wait took
-         106 ms with a 0.1 s period, 27 ms with 20 ms, 12 ms with 5 ms; a fast extension with the monitor recording
-         (held, released, resumed, to the report) went from 66.0 and 64.4 to 76.0 and 79.1 sim s per wall s
-         (`freefall bench monitor`, two rounds alternating). The cost: an announcement and an answer per writer and
-         reader every 5 ms while samples flow: at 100 Hz the monitor 2.9-3.3 -> 3.4-4.4 % of a core, the sim's
-         realtime CPU 3.0-3.9 -> 3.4-4.4 % (within its spread); in fast mode 5-10 % more CPU per tick.
+         (freefall_sim's fast mode publishes at up to 10 kHz), and a writer learns within ~22 ms that its readers
+         have what it sent. The cost: an announcement and an answer per writer and reader every period while
+         samples flow (at 100 Hz, against a 0.1 s period, 4 runs each alternating: the monitor 7.6 -> 8.0 % of a
+         core, the sim 8.9 -> 8.9 %, the rig's client 3.9 -> 4.2 %; with 5 ms the realtime sim rose to 9.7-11.9 %
+         against 8.3-8.7 % at 20 ms, two rounds alternating, as every sample then got its own announcement).
          A writer ignores a reader's request for a sample for 5 ms after sending it (default 0). That window is
          a timer per reader and sample, run by the participant's event thread: at 0 it fired after every sample,
          and a fast sim's event thread woke 8 times a tick (two readers, three samples a tick), preempting the
@@ -70,9 +67,25 @@
          waits for the announcement after. -->
     <data_writer profile_name="freefall_writer" is_default_profile="true">
       <times>
-        <heartbeatPeriod><sec>0</sec><nanosec>5000000</nanosec></heartbeatPeriod>
+        <heartbeatPeriod><sec>0</sec><nanosec>20000000</nanosec></heartbeatPeriod>
         <nackSupressionDuration><sec>0</sec><nanosec>5000000</nanosec></nackSupressionDuration>
       </times>
+    </data_writer>
+    <!-- The command writers (the rig's client, the console, a player) announce every 2 ms: the rig's client waits
+         until its commands are acknowledged before it resumes, steps or resets the sim (so that the commands sent
+         before are applied first), and each such wait took 106 ms with a 0.1 s period and 27 ms with 20 ms, a
+         tenth of a fast extension's wall time. A command writer has samples unacknowledged only for the ms after
+         it sent one: the short period costs nothing between commands. rmw_fastrtps gives a writer the profile
+         named after its topic's full name, so this holds in the root namespace (a rig in a namespace gets the
+         default above); the names are freefall_common.names' command topics (a test checks them). -->
+    <data_writer profile_name="/freefall/cmd/release">
+      <times><heartbeatPeriod><sec>0</sec><nanosec>2000000</nanosec></heartbeatPeriod></times>
+    </data_writer>
+    <data_writer profile_name="/freefall/cmd/flight_condition">
+      <times><heartbeatPeriod><sec>0</sec><nanosec>2000000</nanosec></heartbeatPeriod></times>
+    </data_writer>
+    <data_writer profile_name="/freefall/cmd/fault">
+      <times><heartbeatPeriod><sec>0</sec><nanosec>2000000</nanosec></heartbeatPeriod></times>
     </data_writer>
     <data_reader profile_name="freefall_reader" is_default_profile="true">
       <times>

@@ -184,6 +184,28 @@ def test_no_socket_leaves_loopback(node_process, ros_domain):
         ctx.try_shutdown()
 
 
+def test_the_dds_profile_gives_the_command_topics_and_only_them_a_short_heartbeat():
+    """rmw_fastrtps gives a writer the profile named after its topic's full name: those of the profile must be
+    the rig's command topics as named in freefall_common.names, and announce sooner than the default writer."""
+    import xml.etree.ElementTree as ElementTree
+
+    from freefall_common import names
+
+    ns = {"dds": "http://www.eprosima.com/XMLSchemas/fastRTPS_Profiles"}
+    root = ElementTree.parse(os.environ["FASTRTPS_DEFAULT_PROFILES_FILE"]).getroot()
+
+    def heartbeat_ns(writer: ElementTree.Element) -> int:
+        period = writer.find("dds:times/dds:heartbeatPeriod", ns)
+        assert period is not None, writer.get("profile_name")
+        return int(period.findtext("dds:sec", "0", ns)) * 1_000_000_000 + int(period.findtext("dds:nanosec", "0", ns))
+
+    writers = root.findall("dds:profiles/dds:data_writer", ns)
+    default = next(w for w in writers if w.get("is_default_profile") == "true")
+    by_topic = {w.get("profile_name"): w for w in writers if w is not default}
+    assert set(by_topic) == {"/" + t for t in (names.CMD_RELEASE, names.CMD_FLIGHT_CONDITION, names.CMD_FAULT)}
+    assert all(heartbeat_ns(w) < heartbeat_ns(default) for w in by_topic.values())
+
+
 INNER_TESTS = textwrap.dedent("""
     import sys, time
     from pathlib import Path

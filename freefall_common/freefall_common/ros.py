@@ -33,8 +33,8 @@ LATCHED_STATE = QoSProfile(
 )
 # History of the tick topics in fast and lockstep modes, where ticks come back to back (~1 kHz). The sim's writers
 # keep this many: a lost UDP datagram is re-sent from the writer's history when the reader asks (at the next
-# heartbeat, every 5 ms in setup/fastdds_loopback.xml), so it must hold more than that long; 10 (the contract's depth,
-# kept in realtime mode) is 1 ms at 10 kHz. The rig's client, which the sim does not wait for, keeps no more: what the
+# heartbeat, every 20 ms in setup/fastdds_loopback.xml), so it must hold more than that long; 10 (the contract's depth,
+# kept in realtime mode) lasts 10 ms there. The rig's client, which the sim does not wait for, keeps no more: what the
 # writer has dropped cannot be asked for again, and Fast DDS 2.14 answers each writer heartbeat by looking up every
 # missing sample in the reader's whole history under the reader's lock. With a 10,000-deep client state reader,
 # two fast rigs in one test on a busy machine saw one rig's states trickle in at a second of sim time per 15 s of
