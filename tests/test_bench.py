@@ -135,4 +135,5 @@ def test_bench_monitors_fast_run_times_the_models_extension_and_counts_its_costs
     assert all(cost > 0 for cost in run["cpu_us_per_tick"].values())
     assert run["sim_event_thread_wakes_per_tick"] > 0  # its writers' timers run there: the thread was found
     assert run["steady_sim_seconds_per_wall_second"] > 0
+    assert isinstance(run["udp_receive_buffer_drops"], int) and run["udp_receive_buffer_drops"] >= 0  # a count
     assert not [p for p in psutil.Process().children(recursive=True) if "_node" in " ".join(p.cmdline())]

@@ -102,9 +102,8 @@ class RigClient:
         """``min_interval``: at least this long (s) from one wake-up of the reader that took messages to the next,
         unless behind (0: at once; a fast rig's client uses :data:`FAST_MODE_READ_INTERVAL`). ``clock``: also
         read ``/clock`` (:meth:`sim_clock`), which a fast or lockstep sim publishes every tick: one more message a
-        tick for the sim to send and this process to take (in a fast rig recording with the monitor, the sim's CPU
-        per tick 165 -> 126 us and this process's 59 -> 36 us without it; the states alone tell the sim's time as
-        nearly, since each wake-up takes every state waiting)."""
+        tick for the sim to send and this process to take (`freefall bench monitor` prints the CPU per tick of
+        each; the states alone tell the sim's time as nearly, since each wake-up takes every state waiting)."""
         import rclpy
         from diagnostic_msgs.msg import DiagnosticArray
         from rclpy.executors import SingleThreadedExecutor

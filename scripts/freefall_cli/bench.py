@@ -522,7 +522,8 @@ def bench_monitor(repeat: int) -> dict:
     print(
         f"  running on after the report: {fast['steady_sim_seconds_per_wall_second']:.1f} sim s per wall s; CPU per "
         f"tick: sim {cost['sim']:.0f} us, monitor {cost['monitor']:.0f} us, client {cost['client']:.0f} us; the "
-        f"sim's DDS event thread woke {fast['sim_event_thread_wakes_per_tick']:.2f} times a tick"
+        f"sim's DDS event thread woke {fast['sim_event_thread_wakes_per_tick']:.2f} times a tick; UDP datagrams "
+        f"dropped for a full receive buffer meanwhile (the whole machine's): {fast['udp_receive_buffer_drops']}"
     )
     floor = _transport_floor(2, repeat)
     share = fast["sim_seconds_per_wall_second"] / floor["sim_seconds_per_wall_second"]
@@ -670,8 +671,10 @@ COST_WINDOW = 2.0  # s of wall time over which _fast_cost_per_tick counts
 
 def _fast_cost_per_tick(rig: Rig) -> dict:
     """A fast rig running on (the monitor recording): the CPU time per tick of the sim, of the monitor and of
-    this process (the rig's client), and how often per tick the sim's Fast DDS event thread woke (it runs the
-    writers' timers), over COST_WINDOW s."""
+    this process (the rig's client), how often per tick the sim's Fast DDS event thread woke (it runs the
+    writers' timers), and how many UDP datagrams this machine dropped meanwhile for want of room in a socket's
+    receive buffer (Linux's RcvbufErrors, every process's: on a quiet machine, the rig's readers'), over
+    COST_WINDOW s."""
     import os
     import time
 
@@ -697,13 +700,19 @@ def _fast_cost_per_tick(rig: Rig) -> dict:
                     total += next(int(line.split()[1]) for line in status if line.startswith("voluntary_ctxt"))
         return total
 
-    before, wakes_before, sim_before = cpu(), event_thread_wakes(), rig.sim_now()
+    def receive_buffer_drops() -> int:
+        with open("/proc/net/snmp") as snmp:
+            header, values = [line.split() for line in snmp if line.startswith("Udp:")][:2]
+        return int(values[header.index("RcvbufErrors")])
+
+    before, wakes_before, drops_before, sim_before = cpu(), event_thread_wakes(), receive_buffer_drops(), rig.sim_now()
     time.sleep(COST_WINDOW)
-    after, wakes_after, sim_after = cpu(), event_thread_wakes(), rig.sim_now()
+    after, wakes_after, drops_after, sim_after = cpu(), event_thread_wakes(), receive_buffer_drops(), rig.sim_now()
     ticks = (sim_after - sim_before) / TICK_PERIOD
     return {
         "cpu_us_per_tick": {name: (after[name] - before[name]) / ticks * 1e6 for name in processes},
         "sim_event_thread_wakes_per_tick": (wakes_after - wakes_before) / ticks,
+        "udp_receive_buffer_drops": drops_after - drops_before,
         "steady_sim_seconds_per_wall_second": (sim_after - sim_before) / COST_WINDOW,
     }
 
