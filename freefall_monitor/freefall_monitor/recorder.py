@@ -2,10 +2,11 @@
 
 One recording is one rosbag2 bag (:mod:`freefall_monitor.bag`), split into files by the recorded time
 (``split_duration``, in log time as rosbag2's ``max_bag_duration``) and by size (``split_size``). mcap files are
-written with the mcap library: every ``flush_interval`` (0.5 s of wall time) the open chunk is closed and the
-file flushed, so a SIGKILL loses at most that much, and ``freefall bag recover`` makes the cut file whole
-again. ``metadata.yaml`` is rewritten at every new file and at close. sqlite3 files are written by rosbags,
-which commits only when a file is closed: with sqlite3 a crash loses the open file (use short splits).
+written by :mod:`freefall_monitor.mcap_writer`, laid out as the mcap library lays them out: every
+``flush_interval`` (0.5 s of wall time) the open chunk is closed and the file flushed, so a SIGKILL loses at
+most that much, and ``freefall bag recover`` makes the cut file whole again. ``metadata.yaml`` is rewritten at
+every new file and at close. sqlite3 files are written by rosbags, which commits only when a file is closed:
+with sqlite3 a crash loses the open file (use short splits).
 """
 
 from __future__ import annotations
@@ -16,8 +17,6 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import IO, Any
 
-from mcap.writer import CompressionType
-from mcap.writer import Writer as McapWriter
 from rosbags.rosbag2 import StoragePlugin
 from rosbags.rosbag2 import Writer as RosbagsWriter
 from rosbags.rosbag2.metadata import parse_qos
@@ -33,6 +32,7 @@ from freefall_monitor.bag import (
     type_hash,
     write_metadata,
 )
+from freefall_monitor.mcap_writer import ChunkedMcapWriter
 
 CHUNK_SIZE = 1 << 20  # bytes: a chunk closes at this size, or at the flush interval, whichever comes first
 # A file's size is looked at every this many messages (each look is a system call): a size split comes at most
@@ -49,7 +49,7 @@ class _McapFile:
     """One open mcap file of the recording."""
 
     stream: IO[bytes]
-    writer: McapWriter
+    writer: ChunkedMcapWriter
     schemas: dict[str, int] = field(default_factory=dict)  # msgtype -> schema id
     channels: dict[str, int] = field(default_factory=dict)  # topic -> channel id
 
@@ -160,7 +160,7 @@ class BagRecorder:
         self.files.append(FileRecord(name))
         if self.storage == "mcap":
             stream = (self.path / name).open("wb")
-            mcap = McapWriter(stream, chunk_size=CHUNK_SIZE, compression=CompressionType.NONE)
+            mcap = ChunkedMcapWriter(stream, chunk_size=CHUNK_SIZE)
             mcap.start(profile="ros2", library="freefall_rig")
             self._open = _McapFile(stream, mcap)
         else:
