@@ -53,6 +53,7 @@ class ChunkedMcapWriter:
 
     def __init__(self, stream: IO[bytes], chunk_size: int = 1 << 20) -> None:
         self._stream, self._chunk_size = stream, chunk_size
+        self.size = 0  # bytes written to the stream (the open chunk not counted): its size, without a system call
         self._schemas: list[Schema] = []
         self._channels: list[Channel] = []
         self._chunk_indexes: list[ChunkIndex] = []
@@ -64,8 +65,8 @@ class ChunkedMcapWriter:
 
     def start(self, profile: str, library: str) -> None:
         """Write the magic and the header record."""
-        self._stream.write(MCAP0_MAGIC)
-        self._stream.write(_encoded(Header(profile, library)))
+        self._write(MCAP0_MAGIC)
+        self._write(_encoded(Header(profile, library)))
 
     def register_schema(self, name: str, encoding: str, data: bytes) -> int:
         """A new schema (into the open chunk); returns its id (1, 2, ...)."""
@@ -109,9 +110,8 @@ class ChunkedMcapWriter:
         """Close the open chunk, then write the data end, the summary, its offsets, the footer and the magic
         (the stream is left open)."""
         self._close_chunk()
-        stream = self._stream
-        stream.write(_encoded(DataEnd(0)))
-        summary_start = stream.tell()
+        self._write(_encoded(DataEnd(0)))
+        summary_start = self.size
         summary = bytearray()
         offsets = []
         statistics = Statistics(
@@ -143,9 +143,13 @@ class ChunkedMcapWriter:
             summary += _encoded(offset)
         footer_head = struct.pack("<BQQQ", Opcode.FOOTER, 8 + 8 + 4, summary_start, summary_offset_start)
         summary_crc = zlib.crc32(footer_head, zlib.crc32(summary))
-        stream.write(summary)
-        stream.write(_encoded(Footer(summary_start, summary_offset_start, summary_crc)))
-        stream.write(MCAP0_MAGIC)
+        self._write(summary)
+        self._write(_encoded(Footer(summary_start, summary_offset_start, summary_crc)))
+        self._write(MCAP0_MAGIC)
+
+    def _write(self, data: bytes | bytearray) -> None:
+        self._stream.write(data)
+        self.size += len(data)
 
     def _add_to_chunk(self, record: McapRecord) -> None:
         self._chunk += _encoded(record)
@@ -157,7 +161,7 @@ class ChunkedMcapWriter:
         for one, as in the mcap library)."""
         if not self._chunk_index:
             return
-        stream, data = self._stream, bytes(self._chunk)
+        data = bytes(self._chunk)
         start = min(min(index)[0] for index in self._chunk_index.values())
         end = max(max(time for time, _ in index) for index in self._chunk_index.values())
         chunk = _encoded(
@@ -170,8 +174,8 @@ class ChunkedMcapWriter:
                 uncompressed_size=len(data),
             )
         )
-        chunk_start = stream.tell()
-        stream.write(chunk)
+        chunk_start = self.size
+        self._write(chunk)
         indexes = bytearray()
         offsets = {}
         for channel_id, index in self._chunk_index.items():
@@ -180,7 +184,7 @@ class ChunkedMcapWriter:
             indexes += _INDEX_HEAD.pack(Opcode.MESSAGE_INDEX, length, channel_id, 16 * len(index))
             indexes += struct.pack(f"<{2 * len(index)}Q", *itertools.chain.from_iterable(index))
             self._message_counts[channel_id] = self._message_counts.get(channel_id, 0) + len(index)
-        stream.write(indexes)
+        self._write(indexes)
         self._chunk_indexes.append(
             ChunkIndex(
                 message_start_time=start,

@@ -35,9 +35,6 @@ from freefall_monitor.bag import (
 from freefall_monitor.mcap_writer import ChunkedMcapWriter
 
 CHUNK_SIZE = 1 << 20  # bytes: a chunk closes at this size, or at the flush interval, whichever comes first
-# A file's size is looked at every this many messages (each look is a system call): a size split comes at most
-# that many messages late.
-SIZE_CHECK_EVERY = 64
 
 
 class RecorderError(ValueError):
@@ -54,7 +51,7 @@ class _McapFile:
     channels: dict[str, int] = field(default_factory=dict)  # topic -> channel id
 
     def size(self) -> int:
-        return self.stream.tell()
+        return self.writer.size
 
 
 @dataclass
@@ -151,9 +148,7 @@ class BagRecorder:
             return False
         if log_time_ns - self.files[-1].start_ns >= self.split_duration_ns:
             return True
-        if not isinstance(self._open, _McapFile) or self.files[-1].count % SIZE_CHECK_EVERY:
-            return False
-        return self._open.size() >= self.split_size
+        return isinstance(self._open, _McapFile) and self._open.size() >= self.split_size
 
     def _open_file(self) -> None:
         name = f"{self.path.name}_{len(self.files)}{EXTENSIONS[self.storage]}"

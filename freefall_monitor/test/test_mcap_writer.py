@@ -45,7 +45,11 @@ def write(writer, ops: list[tuple]) -> None:
             writer.flush()
         else:
             writer.add_message(*op[1:])
+        if isinstance(writer, ChunkedMcapWriter):
+            assert writer.size == writer._stream.tell()
     writer.finish()
+    if isinstance(writer, ChunkedMcapWriter):
+        assert writer.size == writer._stream.tell()
 
 
 @pytest.mark.parametrize("seed", range(12))
