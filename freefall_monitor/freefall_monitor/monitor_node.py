@@ -188,6 +188,9 @@ class MonitorNode(Node):
         # the sim's time as the states handled tell it (ns): other topics' readers may run ahead or behind
         self._state_time_ns: int | None = None
         self._clock_offset = 0  # ns added to the ROS clock after it jumped back
+        # whether the ROS clock is sim time (use_sim_time), looked at again at 10 Hz: rclpy's look takes the clock's
+        # handle, and a look per recorded message was a tenth of a fast rig's intake
+        self._sim_time = self.get_clock().ros_time_is_active
         self.watchdog = Watchdog(self.stale_timeout)
         self._stale: str | None = None  # why the sim's data is stale (GEAR DATA STALE shown), None while fresh
         self._indication: tuple[list[Light], list[str]] | None = None
@@ -209,7 +212,7 @@ class MonitorNode(Node):
             self._on_message,
             self._lock,
             on_failure=intake_failed.trigger,
-            min_interval=SIM_TIME_INTAKE_INTERVAL if self.get_clock().ros_time_is_active else INTAKE_INTERVAL,
+            min_interval=SIM_TIME_INTAKE_INTERVAL if self._sim_time else INTAKE_INTERVAL,
         )
         self.create_service(Record, names.RECORD, self._on_record)
         # The periodic work runs on the intake's thread (it wakes for the states anyway), on the monotonic clock:
@@ -293,11 +296,10 @@ class MonitorNode(Node):
         before the first state pushed that state's log time up to 0.16 s later). Strictly increasing; when the
         clock goes back (a restarted sim's time starts again at 0) the recording goes on from where it was,
         keeping the new messages' spacing."""
-        clock = self.get_clock()
-        if clock.ros_time_is_active:
+        if self._sim_time:
             now = self._state_time_ns if self._state_time_ns is not None else 0
         else:
-            now = clock.now().nanoseconds
+            now = self.get_clock().now().nanoseconds
         now += self._clock_offset
         if now <= self._last_ts:
             if now < self._last_ts - CLOCK_JUMP:
@@ -384,7 +386,9 @@ class MonitorNode(Node):
         self._publish(self._indication_pub, names.INDICATION, msg)
 
     def _on_period(self) -> None:
-        """10 Hz: the watchdog's look at the sim, and the indication (also published at every change)."""
+        """10 Hz: the watchdog's look at the sim, the indication (also published at every change), and whether
+        the ROS clock is sim time."""
+        self._sim_time = self.get_clock().ros_time_is_active
         if not self._check_liveness():
             self._publish_indication()
 
