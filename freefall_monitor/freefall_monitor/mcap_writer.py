@@ -6,7 +6,7 @@ are the same), and writes the records other than messages with that library's re
 appended to the open chunk with one ``struct`` pack, and a chunk's times, message indexes and counts are summed
 up when it closes: the library builds a record object per message, packs each field on its own and keeps the
 statistics message by message. The recorder (``freefall bench monitor`` prints its rate against a plain rosbags
-writer's) went from 0.70 times the rosbags writer's rate to 1.2-1.3 times.
+writer's) went from 0.68-0.70 times the rosbags writer's rate to 1.17-1.38 times (two runs each, side by side).
 """
 
 from __future__ import annotations
