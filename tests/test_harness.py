@@ -46,8 +46,19 @@ def ping_until_pong(domain_id: int, timeout: float = 15.0) -> str:
 
 def test_a_spin_with_a_wake_interval_runs_callbacks_no_closer_than_it(ros_domain):
     """A 1 kHz timer stands for /clock in fast mode: spun freely it runs hundreds of times a second (~100 on a
-    busy machine); with a wake interval, each spin (one callback) starts at least that long after the one before."""
+    busy machine); with a wake interval, each spin (one callback) starts at least that long after the one before.
+    The spins' starts are timed, not the callbacks': a callback starts some way into its spin, by more than 10 ms
+    on a machine loaded by the suite and two CPU hogs."""
     from freefall_common.ros import spin_while
+
+    class TimedExecutor(SingleThreadedExecutor):
+        def __init__(self, **kwargs) -> None:
+            super().__init__(**kwargs)
+            self.spins: list[float] = []
+
+        def spin_once(self, timeout_sec: float | None = None) -> None:
+            self.spins.append(time.monotonic())
+            super().spin_once(timeout_sec)
 
     context = rclpy.Context()
     rclpy.init(context=context, domain_id=ros_domain, signal_handler_options=rclpy.SignalHandlerOptions.NO)
@@ -55,19 +66,20 @@ def test_a_spin_with_a_wake_interval_runs_callbacks_no_closer_than_it(ros_domain
         node = rclpy.create_node("spinner", context=context)
         calls: list[float] = []
         node.create_timer(0.001, lambda: calls.append(time.monotonic()))
-        executor = SingleThreadedExecutor(context=context)
+        executor = TimedExecutor(context=context)
         executor.add_node(node)
         counted = {}
         interval, spun = 0.05, 1.0  # s
         for wake_interval in (0.0, interval):
             calls.clear()
+            executor.spins.clear()
             running = threading.Event()
             running.set()
             threading.Timer(spun, running.clear).start()
             spin_while(executor, running, 0.05, wake_interval)
             counted[wake_interval] = len(calls)
-        gaps = [b - a for a, b in zip(calls, calls[1:])]
-        assert min(gaps) >= 0.8 * interval  # from one spin to the next, less the jitter of the callback's start
+        gaps = [b - a for a, b in zip(executor.spins, executor.spins[1:])]
+        assert min(gaps) >= 0.8 * interval  # from one spin's start to the next one's
         assert counted[interval] <= spun / interval + 1 < 2 * (spun / interval + 1) < counted[0.0], counted
     finally:
         context.try_shutdown()
