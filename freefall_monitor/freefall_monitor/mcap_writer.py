@@ -57,9 +57,8 @@ class ChunkedMcapWriter:
         self._schemas: list[Schema] = []
         self._channels: list[Channel] = []
         self._chunk_indexes: list[ChunkIndex] = []
-        # of the closed chunks: messages per channel id (in the order of each one's first), first and last log time
+        # messages per channel id in the closed chunks, in the order of each one's first
         self._message_counts: dict[int, int] = {}
-        self._start_time = self._end_time = 0  # ns
         self._chunk = bytearray()  # the open chunk's records
         self._chunk_index: dict[int, list[tuple[int, int]]] = {}  # channel id -> (log time, offset in chunk)
 
@@ -120,8 +119,8 @@ class ChunkedMcapWriter:
             channel_message_counts=self._message_counts,
             chunk_count=len(self._chunk_indexes),
             message_count=sum(self._message_counts.values()),
-            message_end_time=self._end_time,
-            message_start_time=self._start_time,
+            message_end_time=max((index.message_end_time for index in self._chunk_indexes), default=0),
+            message_start_time=min((index.message_start_time for index in self._chunk_indexes), default=0),
             metadata_count=0,
             schema_count=len(self._schemas),
         )
@@ -198,7 +197,5 @@ class ChunkedMcapWriter:
                 uncompressed_size=len(data),
             )
         )
-        self._start_time = start if len(self._chunk_indexes) == 1 else min(self._start_time, start)
-        self._end_time = max(self._end_time, end)
         self._chunk = bytearray()
         self._chunk_index = {}
