@@ -119,9 +119,7 @@ def test_fast_mode_runs_far_faster_than_real_time(start_sim):
     # the sim's own pace: the wall time between its publishing the two states (their DDS source timestamps), not
     # when this client got round to them (a client starved by the tests beside it once took 5 s to read a
     # 0.35 s extension)
-    with client._lock:
-        kept = list(zip(client.states, client.states_published))
-    sent = [next(published for s, published in kept if s is state) for state in (first, last)]
+    sent = [client.published(state) for state in (first, last)]
     assert sent[1] - sent[0] < 0.5 * simulated, sent
 
 

@@ -273,12 +273,20 @@ class RigClient:
     def arrival(self, state: object, after: int = 0) -> float:
         """``time.monotonic()`` at which the client's reader took ``state``, one of the kept states (looked up
         from index ``after``): when it came, however late a busy caller looked at it."""
+        return self.state_arrivals[self._index(state, after, "arrival")]
+
+    def published(self, state: object, after: int = 0) -> float:
+        """When the sim published ``state``, one of the kept states (looked up from index ``after``): its DDS
+        source timestamp (s, the sim's system clock), whatever this client's own pace."""
+        return self.states_published[self._index(state, after, "published")]
+
+    def _index(self, state: object, after: int, caller: str) -> int:
         with self._lock:
             kept = len(self.states)
         for index in range(after, kept):
             if self.states[index] is state:
-                return self.state_arrivals[index]
-        raise ValueError("arrival: the state is not one this client kept")
+                return index
+        raise ValueError(f"{caller}: the state is not one this client kept")
 
     def snapshot(self) -> list:
         """A copy of every RigState received so far."""
