@@ -131,6 +131,23 @@ def test_a_padding_byte_that_turns_on_once_is_not_a_slot(monkeypatch, dirty):
     assert (decoded.phase, decoded.angle, decoded.gear_id) == (7, -0.25, "nose_gear")
 
 
+def test_a_one_byte_field_that_two_slots_set_is_taken_for_neither():
+    """The one-byte slots are found together, each by the pattern of serializations it is set in; here the
+    downlock sensor is set from the uplock's slot or its own, so it turns on in both patterns, and the third
+    slot, written nowhere else, is refused. (With the slots numbered 1, 2, 3 in binary as the patterns, the
+    field would read 2 | 3 = 3 and be taken for the third slot alone: a template that ignored the second.)"""
+    from freefall_interfaces.msg import GearState
+
+    gear = GearState(gear_id="nose_gear")
+
+    def fill(values):
+        gear.phase, gear.uplock_sensor = int(values[0]), bool(values[1])
+        gear.downlock_sensor = bool(values[1] or values[2])
+
+    with pytest.raises(ValueError, match="slot 2"):
+        CdrTemplate(gear, "B??", fill)
+
+
 def test_a_template_writes_a_number_shared_by_several_fields_everywhere():
     from visualization_msgs.msg import Marker, MarkerArray
 

@@ -10,6 +10,7 @@ bytes as they are (``Publisher.publish`` takes bytes).
 
 from __future__ import annotations
 
+import itertools
 import operator
 import random
 import struct
@@ -51,11 +52,11 @@ class CdrTemplate:
     ``fill(values)`` sets the message's changing fields from ``values``; everything else in ``msg`` (strings,
     sequence lengths) must stay as it is. A wide slot is found by filling distinct sentinel values and finding
     their encodings in the serialized bytes (a number may sit in several places: a header shared by several
-    markers), a one-byte slot (uint8, bool) by the byte that turns from 0 to 1 when its value does. The message
-    is then one struct: the constant bytes between the slots, and a number in each. The template encodes a
-    second set of values and refuses to be built unless rclpy decodes them as it decodes its own serialization
-    of the message filled with them. (Bytes are not compared: rclpy leaves the CDR alignment padding as its
-    buffer held it.)"""
+    markers), the one-byte slots (uint8, bool) all at once by the bytes that turn from 0 to 1 as they do
+    (:func:`_narrow_offsets`). The message is then one struct: the constant bytes between the slots, and a
+    number in each. The template encodes a second set of values and refuses to be built unless rclpy decodes
+    them as it decodes its own serialization of the message filled with them. (Bytes are not compared: rclpy
+    leaves the CDR alignment padding as its buffer held it.)"""
 
     def __init__(self, msg: object, formats: Sequence[str], fill: Callable[[Sequence[Number]], None]) -> None:
         unknown = set(formats) - FORMATS
@@ -67,9 +68,10 @@ class CdrTemplate:
         data = serialize_message(msg)
         order = ENDIANNESS[data[:2]]
         places: list[tuple[int, str, int]] = []  # (offset, format, slot)
+        narrow = _narrow_offsets(msg, fill, sentinels, [k for k, fmt in enumerate(formats) if fmt in NARROW_FORMATS])
         for slot, (fmt, value) in enumerate(zip(formats, sentinels)):
             if fmt in NARROW_FORMATS:
-                offsets = _switched(msg, fill, sentinels, [1 if k == slot else v for k, v in enumerate(sentinels)])
+                offsets = narrow.get(slot, ())
             else:
                 offsets = _find_all(data, struct.pack(order + fmt, value))
             if not offsets:
@@ -115,30 +117,58 @@ def _compiled(
     return struct.Struct(order + "".join(layout)), operator.itemgetter(*picks), tuple(constants)
 
 
-SWITCHES = 2  # times a one-byte slot is switched on and off again to find it
+SWITCHES = 2  # times the one-byte slots are switched on and off again to find them
 
 
-def _switched(
-    msg: object, fill: Callable[[Sequence[Number]], None], off: Sequence[Number], on: Sequence[Number]
-) -> tuple[int, ...]:
-    """The offsets of the bytes that are 0 with ``off`` filled and 1 with ``on``, in each of SWITCHES switches:
-    rclpy leaves the alignment padding as its buffer held it, and a padding byte can turn from 0 to 1 once by
-    chance (a template then found a slot for a field its ``fill`` never sets)."""
-    found: set[int] | None = None
+def _codes(count: int) -> list[int]:
+    """``count`` distinct bit patterns with the same number of bits set, over as few bits as can hold them: two
+    patterns OR-ed together (a byte that two slots set) are none of them."""
+    width = 1
+    while True:
+        patterns = [sum(1 << b for b in bits) for bits in itertools.combinations(range(width), (width + 1) // 2)]
+        if len(patterns) >= count:
+            return patterns[:count]
+        width += 1
+
+
+def _narrow_offsets(
+    msg: object, fill: Callable[[Sequence[Number]], None], sentinels: Sequence[Number], slots: Sequence[int]
+) -> dict[int, tuple[int, ...]]:
+    """Where each one-byte slot of ``slots`` sits (slot -> offsets), from a few serializations for them all:
+    each slot has a code (:func:`_codes`), the n-th serialization has the slots whose code has bit n set at 1
+    and the others at 0 (as in ``sentinels``), and a byte that is 0 with every slot at 0 and 1 exactly where a
+    code's bits are set is that code's slot. All of it SWITCHES times, the same code each time: rclpy leaves the
+    alignment padding as its buffer held it, and a padding byte can turn from 0 to 1 once by chance (a template
+    then found a slot for a field its ``fill`` never sets). (A serialization per slot and switch, before: 0.1 s
+    of CPU in every start of the sim.)"""
+    if not slots:
+        return {}
+    slot_of = dict(zip(_codes(len(slots)), slots))
+    width = max(slot_of).bit_length()
+    found: dict[int, int] | None = None  # offset -> code
     for _ in range(SWITCHES):
-        fill(off)
-        before = serialize_message(msg)
-        fill(on)
-        turned = set(_turned_on(before, serialize_message(msg)))
-        found = turned if found is None else found & turned
-    return tuple(sorted(found or ()))
-
-
-def _turned_on(off: bytes, on: bytes) -> tuple[int, ...]:
-    """The offsets of the bytes that are 0 in ``off`` and 1 in ``on`` (a one-byte slot set from 0 to 1)."""
-    if len(off) != len(on):
-        return ()
-    return tuple(i for i, (a, b) in enumerate(zip(off, on)) if a == 0 and b == 1)
+        fill(sentinels)
+        off = serialize_message(msg)
+        spelled = dict.fromkeys((i for i, byte in enumerate(off) if byte == 0), 0)  # offset -> the bits set in it
+        for bit in range(width):
+            values = list(sentinels)
+            for code, slot in slot_of.items():
+                values[slot] = code >> bit & 1
+            fill(values)
+            on = serialize_message(msg)
+            if len(on) != len(off):
+                return {}
+            for i in list(spelled):
+                if on[i] == 1:
+                    spelled[i] |= 1 << bit
+                elif on[i] != 0:
+                    del spelled[i]
+        this = {i: code for i, code in spelled.items() if code in slot_of}
+        found = this if found is None else {i: code for i, code in found.items() if this.get(i) == code}
+    offsets: dict[int, tuple[int, ...]] = {}
+    for i, code in sorted((found or {}).items()):
+        offsets[slot_of[code]] = (*offsets.get(slot_of[code], ()), i)
+    return offsets
 
 
 def _find_all(data: bytes, pattern: bytes) -> tuple[int, ...]:
