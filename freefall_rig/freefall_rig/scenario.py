@@ -166,7 +166,7 @@ def load_scenario(path: str | Path) -> Scenario:
 
 def parse_scenario(data: object, origin: str, default_name: str, path: Path | None = None) -> Scenario:
     """Validate scenario data (as loaded from YAML)."""
-    from freefall_sim.model import ParameterError, cross_check, load_nominal
+    from freefall_sim.model import ParameterError, load_nominal
 
     check = _Checker(origin)
     if not isinstance(data, dict):
@@ -184,7 +184,10 @@ def parse_scenario(data: object, origin: str, default_name: str, path: Path | No
     if "parameters" in data:
         params = check.mapping(data, "parameters", data["parameters"])
         try:
-            cross_check(load_nominal().with_values(params, f"{origin}: parameters"))
+            values = load_nominal().with_values(params, f"{origin}: parameters")
+            from freefall_sim.model import cross_check  # builds the model: imports numba (a bad value is told first)
+
+            cross_check(values)
         except ParameterError as err:
             raise ScenarioError(f"{origin}: line {getattr(params, 'lines', {}).get('__self__', '?')}: {err}") from None
         scenario.parameters = dict(params)

@@ -45,7 +45,7 @@ def add_model_arguments(p: argparse.ArgumentParser) -> None:
 
 def load_model_inputs(args: argparse.Namespace) -> tuple[ParameterSet, FlightCondition]:
     """The parameter set and flight condition the flags describe; bad input -> CliError naming it."""
-    from freefall_sim.model import FlightConditionError, ParameterError, cross_check, load_parameters
+    from freefall_sim.model import FlightConditionError, ParameterError, load_parameters
     from freefall_sim.model.params import parse_assignment
 
     try:
@@ -53,6 +53,8 @@ def load_model_inputs(args: argparse.Namespace) -> tuple[ParameterSet, FlightCon
         if args.params is not None and not Path(args.params).is_file():
             raise CliError(f"--params {args.params}: no such file")
         params = load_parameters(args.params, overrides, "--set")
+        from freefall_sim.model import cross_check  # builds the model: imports numba (a bad value is told first)
+
         cross_check(params)
         given = {
             spec.name: math.radians(value) if spec.angle else value
@@ -112,11 +114,12 @@ def register(subparsers: argparse._SubParsersAction) -> None:
 def run(args: argparse.Namespace) -> int:
     """Run the extension and print/write what was asked; 0 when every released gear locked, else 1."""
     from freefall_common.gears import GEAR_IDS
-    from freefall_sim.model.extension import run_extension
     from freefall_sim.model.params import parse_assignment
-    from freefall_sim.model.simulation import DEFAULT_METHOD, DEFAULT_RTOL
 
     params, flight = load_model_inputs(args)
+    from freefall_sim.model.extension import run_extension  # the model's modules: once the inputs are good
+    from freefall_sim.model.simulation import DEFAULT_METHOD, DEFAULT_RTOL
+
     gear_ids = GEAR_IDS if not args.gears else tuple(g.strip() for g in args.gears.split(","))
     unknown = [g for g in gear_ids if g not in GEAR_IDS]
     if unknown:
