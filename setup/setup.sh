@@ -159,8 +159,11 @@ if [ "$(cat "$ws/install/.freefall-build" 2>/dev/null)" != "$src_hash" ]; then
   done
   package_dirs=()
   for pkg in "${packages[@]}"; do package_dirs+=("$root/$pkg"); done  # the packages where they are: no links
+  # Installed with their bytecode, whatever PYTHONDONTWRITEBYTECODE says (CI images often set it): setuptools
+  # skips the compile when it is set, and then every node, CLI and test process compiled the rig's modules
+  # from source at each import (a tenth of a second of each sim's start).
   run "colcon build" "read the log above; fix the package it names, then run setup again." \
-    env -C "$ws" CMAKE_PREFIX_PATH="$venv" AMENT_PREFIX_PATH="$venv" PATH="$venv/bin:$PATH" VIRTUAL_ENV="$venv" \
+    env -u PYTHONDONTWRITEBYTECODE -C "$ws" CMAKE_PREFIX_PATH="$venv" AMENT_PREFIX_PATH="$venv" PATH="$venv/bin:$PATH" VIRTUAL_ENV="$venv" \
     "$venv/bin/colcon" build --event-handlers console_direct+ --base-paths "${package_dirs[@]}" \
     --cmake-args -DBUILD_TESTING=OFF -DPython3_EXECUTABLE="$venv/bin/python" -DPython3_FIND_VIRTUALENV=ONLY
   echo "$src_hash" >"$ws/install/.freefall-build"

@@ -2,7 +2,9 @@
 dependencies against what their code imports (both ways), and the launch file against what the nodes have."""
 
 import ast
+import importlib.util
 import os
+import struct
 import sys
 import xml.etree.ElementTree as ET
 from pathlib import Path
@@ -98,6 +100,27 @@ def test_package_xml_declares_exactly_what_the_code_imports(package):
     for module in KEYLESS:
         if module in imported_modules(source):
             assert module in comments, f"{package}: imports {module}, which has no rosdep key; say so in package.xml"
+
+
+@pytest.mark.parametrize("package", PYTHON_PACKAGES)
+def test_the_installed_modules_carry_their_bytecode(package):
+    """setup installs each module with a current .pyc, even where PYTHONDONTWRITEBYTECODE is set (on this
+    machine, and on many CI images): setuptools then skips its compile, and every node, command and test process
+    compiled the rig's modules from source at each import. Current: the header names this interpreter and the
+    source's modification time and size, as the import system checks them."""
+    modules = list((Path(get_package_prefix(package)) / "lib").rglob(f"{package}/**/*.py"))
+    assert modules, f"{package}: no installed module"
+    stale = []
+    for source in modules:
+        try:
+            header = Path(importlib.util.cache_from_source(str(source))).read_bytes()[:16]
+        except FileNotFoundError:
+            header = b""
+        stat = source.stat()
+        expected = importlib.util.MAGIC_NUMBER + bytes(4) + struct.pack("<II", int(stat.st_mtime), stat.st_size)
+        if header != expected:
+            stale.append(source.name)
+    assert not stale, f"{package}: no current bytecode for {sorted(stale)}"
 
 
 def test_the_interfaces_depend_on_every_package_their_messages_use():
