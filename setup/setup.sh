@@ -161,7 +161,7 @@ if [ "$(cat "$ws/install/.freefall-build" 2>/dev/null)" != "$src_hash" ]; then
   for pkg in "${packages[@]}"; do package_dirs+=("$root/$pkg"); done  # the packages where they are: no links
   # Installed with their bytecode, whatever PYTHONDONTWRITEBYTECODE says (CI images often set it): setuptools
   # skips the compile when it is set, and then every node, CLI and test process compiled the rig's modules
-  # from source at each import (a tenth of a second of each sim's start).
+  # (the generated message classes among them) from source at each import: 0.1-0.4 s of each sim's start.
   run "colcon build" "read the log above; fix the package it names, then run setup again." \
     env -u PYTHONDONTWRITEBYTECODE -C "$ws" CMAKE_PREFIX_PATH="$venv" AMENT_PREFIX_PATH="$venv" PATH="$venv/bin:$PATH" VIRTUAL_ENV="$venv" \
     "$venv/bin/colcon" build --event-handlers console_direct+ --base-paths "${package_dirs[@]}" \
