@@ -123,6 +123,25 @@ def test_fast_mode_runs_far_faster_than_real_time(start_sim):
     assert sent[1] - sent[0] < 0.5 * simulated, sent
 
 
+def test_a_fast_sim_nobody_reads_serves_its_services_from_the_start(node_process, in_process):
+    """A lone fast sim, its ticks read by no one, answers a reset (applied at its next tick) once the service
+    shows up. Its start once logged after the stepping began: the stepping thread, publishing to no reader,
+    held the GIL while that one line's thousands of system calls each waited for it; the node took 30-37 s to
+    finish starting, its executor (commands, services, Ctrl-C) idle behind it."""
+    import rclpy
+    from std_srvs.srv import Trigger
+
+    from freefall_rig.launching import wait_for
+
+    proc = node_process([str(SIM_NODE), "--ros-args", "-p", "mode:=fast"], name="sim")
+    probe = in_process(lambda context: rclpy.create_node("probe", context=context)).node  # no tick topic read
+    reset = probe.create_client(Trigger, names.service_of(names.SIM_NODE, names.RESET))
+    assert reset.wait_for_service(timeout_sec=20), proc.log_text()
+    answer = reset.call_async(Trigger.Request())
+    assert wait_for(answer.done, 10), f"no answer to a reset in 10 s; the sim's log:\n{proc.log_text()}"
+    assert answer.result().success
+
+
 def test_realtime_mode_tracks_the_wall_clock(start_sim):
     rate = 100.0  # Hz
     _, client = start_sim("realtime", publish_rate=rate)

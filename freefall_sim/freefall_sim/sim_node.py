@@ -220,8 +220,12 @@ class SimNode(Node):
         )
         self._diagnostics_due = self._heartbeat_due = 0.0  # time.monotonic() of their next publication
         self._thread: threading.Thread | None = None
-        self._start_stepping()
+        # Logged before the stepping starts: rclpy's first log call resolves the real path of every imported
+        # module (thousands of lstat calls), and each call gives up the GIL, which a fast stepping thread then
+        # holds for up to the interpreter's switch interval (5 ms): logged after it, the node took 10-50 s to
+        # finish starting, its executor (commands, services, Ctrl-C) idle all that time.
         self.get_logger().info(f"{self.mode} mode, {self.rate:g} Hz, parameters {params.origin}")
+        self._start_stepping()
 
     # ----- parameters -----------------------------------------------------------------------------
     def _declare_model_parameters(self, base: ParameterSet) -> ParameterSet:
