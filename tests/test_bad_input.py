@@ -192,13 +192,14 @@ def test_the_sim_refuses_to_start_with_a_bad_parameter_naming_it(node_process, p
     ("params", "words"),
     [
         (["bag_dir:=/proc/forbidden"], ["bag_dir", "/proc/forbidden"]),
+        (["bag_path:=/etc"], ["bag_path", "/etc", "not an empty directory"]),
         (["stale_timeout:=nan"], ["stale_timeout", "[0.05, 60]"]),
         (["lock_energy_min:=[1.0, 2.0]"], ["lock_energy_min", "3 numbers"]),
         (["lock_energy_min:=[50.0, 2.0, 2.0]", "lock_energy_max:=[10.0, 60.0, 60.0]"], ["lock_energy_min", "empty"]),
         (["storage:=zip"], ["storage", "mcap, sqlite3"]),
         (["recrd:=false"], ["recrd", "did you mean record"]),
     ],
-    ids=["bag_dir", "nan", "length", "band", "storage", "unknown"],
+    ids=["bag_dir", "bag_path", "nan", "length", "band", "storage", "unknown"],
 )
 def test_the_monitor_refuses_to_start_with_a_bad_parameter_naming_it(node_process, params, words):
     start_refused(node_process, [MONITOR, "--ros-args", *[a for p in params for a in ("-p", p)]], *words)

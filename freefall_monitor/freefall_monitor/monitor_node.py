@@ -179,6 +179,9 @@ class MonitorNode(Node):
         self.bag_dir = Path(declare_text(self, "bag_dir", "freefall_bags", "directory for new recordings")).expanduser()
         self.storage = declare_choice(self, "storage", "mcap", ("mcap", "sqlite3"), "bag storage")
         record_at_start = declare_flag(self, "record", True, "start recording at node start")
+        bag_path = declare_text(
+            self, "bag_path", "", "with record: the bag directory the recording at start creates (empty: under bag_dir)"
+        )
         refuse_unknown_overrides(self)
         self.monitor = Monitor(limits, disagree)
         self._decode = rig_decoders().decode  # (CDR bytes, type name) -> a state for the checks
@@ -220,10 +223,11 @@ class MonitorNode(Node):
         self._intake.every(INDICATION_PERIOD, self._on_period)
         self._intake.every(DIAGNOSTICS_PERIOD, self._publish_diagnostics)
         if record_at_start:
+            key, value = ("bag_path", bag_path) if bag_path else ("bag_dir", str(self.bag_dir))
             try:
-                self.start_recording(None)
+                self.start_recording(Path(value).expanduser() if bag_path else None)
             except (OSError, RecorderError) as err:
-                raise StartupError(f"parameter bag_dir = {str(self.bag_dir)!r}: cannot record there ({err})") from None
+                raise StartupError(f"parameter {key} = {value!r}: cannot record there ({err})") from None
         self._intake.start()
 
     # ----- parameters -----------------------------------------------------------------------------
