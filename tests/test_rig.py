@@ -82,6 +82,8 @@ def test_a_fast_mode_recording_is_one_bag_in_sim_time_from_the_first_tick(rig_fa
     logged = [(log_ns, msg) for _, log_ns, msg in read_messages(bag, {names.RIG_STATE})]
     states = [msg for _, msg in logged]
     assert stamp_seconds(states[0].header.stamp) == pytest.approx(TICK, abs=1e-9)  # the sim waited for the monitor
+    ticks = [round(stamp_seconds(state.header.stamp) / TICK) for state in states]
+    assert ticks == list(range(1, len(states) + 1))  # and every tick after it is there, once
     # each state logged at its own tick's sim time, however far the monitor trailed the sim
     assert max(abs(log_ns * 1e-9 - stamp_seconds(msg.header.stamp)) for log_ns, msg in logged) < 1e-6
     simulated = stamp_seconds(states[-1].header.stamp)
@@ -162,3 +164,15 @@ def test_the_client_takes_a_topics_backlog_in_a_few_wake_ups(ros_domain):
     finally:
         client.close()
         rclpy.try_shutdown(context=context)
+
+
+@pytest.mark.parametrize("mode", ["fast", "realtime"])
+def test_a_rig_whose_monitor_refuses_to_start_says_why_and_leaves_no_node(rig_factory, mode):
+    """The fast sim starts beside the monitor; when the monitor refuses, the rig says why (the monitor's own
+    words, naming the parameter) and stops the sim it started."""
+    import psutil
+
+    with pytest.raises(RigError, match="storage"):
+        rig_factory(mode, monitor_params={"storage": "zip"})
+    nodes = [p for p in psutil.Process().children(recursive=True) if p.name() in ("sim_node", "monitor_node")]
+    assert not [p for p in nodes if p.is_running() and p.status() != psutil.STATUS_ZOMBIE], nodes

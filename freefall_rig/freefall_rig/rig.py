@@ -101,7 +101,8 @@ class Rig:
 
     # ----- life cycle -------------------------------------------------------------------------------
     def start(self) -> Rig:
-        """Start monitor, then sim, and wait until both talk; returns self."""
+        """Start the monitor and the sim (fast and lockstep modes: both at once; realtime: the sim once the monitor
+        records) and wait until both talk; returns self."""
         try:
             if self.domain is None:
                 self._lease = lease_domain()
@@ -112,28 +113,25 @@ class Rig:
                 raise RigError(f"bag {self.bag} exists already; give a new path")
             self.bag.parent.mkdir(parents=True, exist_ok=True)
             # In fast and lockstep modes the monitor is on the sim's clock: its bag's log times and its diagnostics'
-            # stamps are sim time, so a recording's duration is the time it recorded.
+            # stamps are sim time, so a recording's duration is the time it recorded. It records from its start (its
+            # readers take nothing before its recorder is open), to the bag asked for.
             monitor = {
                 "bag_dir": str(self.bag.parent),
-                "record": False,
                 "use_sim_time": self.mode != names.REALTIME,
                 **self.monitor_params,
+                "record": True,
+                "bag_path": str(self.bag),
             }
             self._start_node("monitor", monitor, domain)
+            # a fast or lockstep sim's first tick waits for the monitor's readers (wait_for_monitor): it starts beside
+            # the monitor (the two starts overlap: ~1 s less); a realtime sim ticks at once, so it starts after
+            if self.mode != names.REALTIME:
+                self._start_node("sim", self.sim_params, domain)
             interval = FAST_MODE_READ_INTERVAL if self.mode == names.FAST else 0.0  # lockstep steps wait for states
             self.client = RigClient(domain, name="freefall_rig", namespace=self.namespace, min_interval=interval)
             self._wait(lambda: self.client.node.count_publishers(names.INDICATION) > 0, "freefall_monitor to start")
-            from freefall_interfaces.srv import Record
-
-            response = self.client.call(
-                Record,
-                names.service_of(names.MONITOR_NODE, names.RECORD),
-                Record.Request(path=str(self.bag), start=True),
-                timeout=self.start_timeout,
-            )
-            if not response.success:
-                raise RigError(f"monitor cannot record to {self.bag}: {response.message}")
-            self._start_node("sim", self.sim_params, domain)
+            if self.mode == names.REALTIME:
+                self._start_node("sim", self.sim_params, domain)
             if self.mode == names.LOCKSTEP:
                 self._wait(lambda: self.client.node.count_publishers(names.RIG_STATE) > 0, "freefall_sim to start")
                 self._wait(lambda: self.client._release.get_subscription_count() > 0, "freefall_sim to subscribe")
