@@ -176,3 +176,33 @@ def test_a_rig_whose_monitor_refuses_to_start_says_why_and_leaves_no_node(rig_fa
         rig_factory(mode, monitor_params={"storage": "zip"})
     nodes = [p for p in psutil.Process().children(recursive=True) if p.name() in ("sim_node", "monitor_node")]
     assert not [p for p in nodes if p.is_running() and p.status() != psutil.STATUS_ZOMBIE], nodes
+
+
+@pytest.mark.parametrize("mode", ["realtime", "fast"])
+def test_the_bag_holds_every_tick_the_sim_made_from_its_first(rig_factory, mode):
+    """The sim starts beside the monitor and its first tick waits for it: at each of the sim's diagnostics in the
+    bag (published between two ticks), the bag holds one state for every tick the sim had made (its model's time
+    over the tick), bar the late ticks a realtime sim caught up without publishing (counted as overruns)."""
+    from freefall_common import names
+    from freefall_monitor.reading import read_messages
+
+    def ticking(msg) -> dict[str, str] | None:
+        """The values of one of the sim's diagnostics published while it ticks (None for any other)."""
+        values = {kv.key: kv.value for status in msg.status for kv in status.values}
+        return values if float(values.get("sim_time", 0.0)) > 0.0 else None
+
+    rig = rig_factory(mode)
+    # two of the sim's diagnostics (1 s of wall time apart) since it ticks
+    rig.client.wait_for(lambda: len([d for d in rig.client.diagnostics if ticking(d)]) >= 2, 20, "sim diagnostics")
+    bag = rig.bag
+    rig.stop()
+    stamps, published = [], []  # (the bag's order is its log times': a topic's messages may come before another's)
+    for topic, _, msg in read_messages(bag, {names.RIG_STATE, names.DIAGNOSTICS}):
+        if topic.endswith(names.RIG_STATE):
+            stamps.append(stamp_seconds(msg.header.stamp))
+        elif values := ticking(msg):  # not the monitor's diagnostics, nor the sim's before its first tick
+            published.append((stamp_seconds(msg.header.stamp), values))
+    assert len(published) >= 2
+    for stamp, values in published:
+        made = round(float(values["sim_time"]) / TICK) - int(values["overruns"])
+        assert len([s for s in stamps if s <= stamp]) == made, values

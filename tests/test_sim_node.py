@@ -385,6 +385,40 @@ def test_a_lockstep_sim_waiting_for_the_monitor_refuses_its_first_step_until_the
         client.close()
 
 
+@pytest.mark.parametrize("mode", ["realtime", "fast"])
+def test_a_sim_waiting_for_the_monitor_ticks_only_once_the_monitor_subscribes(node_process, ros_domain, mode):
+    """Meanwhile its heartbeats say it waits and no state comes; then every tick's state comes from the first: at
+    the sim's first diagnostics since, one state for each tick it had made (its model's time over the tick, bar a
+    realtime sim's late ticks, caught up without publishing)."""
+    from freefall_interfaces.msg import SimHeartbeat
+
+    node_process([str(SIM_NODE), "--ros-args", "-p", f"mode:={mode}", "-p", "wait_for_monitor:=true"], name="sim")
+    client = RigClient(ros_domain)
+    try:
+        client.wait_for(lambda: len(client.heartbeats) >= 3, 20, "three heartbeats (10 Hz)")
+        assert client.heartbeats[-1].activity == SimHeartbeat.WAITING_FOR_MONITOR
+        assert client.latest() is None  # no tick yet
+        monitor = node_executable(*names.EXECUTABLES["monitor"])
+        node_process([str(monitor), "--ros-args", "-p", "record:=false"], name="monitor")
+        client.wait_for_sim(timeout=20)
+
+        def ticking() -> dict[str, str] | None:
+            for diagnostics in list(client.diagnostics):
+                values = {kv.key: kv.value for status in diagnostics.status for kv in status.values}
+                if float(values.get("sim_time", 0.0)) > 0.0:
+                    return {**values, "stamp": str(stamp_seconds(diagnostics.header.stamp))}
+            return None
+
+        client.wait_for(lambda: ticking() is not None, 20, "the sim's diagnostics while it ticks")
+        values = ticking()
+        stamp = float(values["stamp"])
+        client.wait_for_state(lambda s: stamp_seconds(s.header.stamp) > stamp, 20, "a state after them")
+        made = round(float(values["sim_time"]) / TICK) - int(values["overruns"])
+        assert len([s for s in client.snapshot() if stamp_seconds(s.header.stamp) <= stamp]) == made, values
+    finally:
+        client.close()
+
+
 def test_bad_commands_are_rejected_by_name_and_change_nothing(start_sim):
     _, client = start_sim("lockstep")
     client.publish_raw(names.CMD_RELEASE, ReleaseCommand(gear_ids=["tail_gear"]))

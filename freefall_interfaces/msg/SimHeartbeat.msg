@@ -2,7 +2,7 @@
 # fast sim waiting for the monitor, publishes no state but is alive and says so here.
 uint8 TICKING=0
 uint8 WAITING_FOR_STEP=1     # lockstep: ticks only when /freefall_sim/step asks
-uint8 WAITING_FOR_MONITOR=2  # fast: waits for freefall_monitor to subscribe, or to catch up
+uint8 WAITING_FOR_MONITOR=2  # waits for freefall_monitor to subscribe (wait_for_monitor), or, fast, to catch up
 uint8 FAILED=3               # the stepping stopped on an error (detail); /freefall_sim/reset starts it again
 uint8 HELD=4                 # held on /freefall_sim/hold until resumed
 

@@ -85,12 +85,8 @@ class Rig:
         self.domain = domain  # None: a domain leased for this rig alone
         self.bag = Path(bag_dir) if bag_dir else Path(tempfile.mkdtemp(prefix="freefall-bag-")) / "bag"
         self.log_dir = Path(log_dir) if log_dir else self.bag.parent / "logs"
-        # fast and lockstep modes: the sim's first tick waits for the monitor, so the recording starts at t = 0
-        self.sim_params = {
-            "mode": mode,
-            **({"wait_for_monitor": True} if mode != names.REALTIME else {}),
-            **(sim_params or {}),
-        }
+        # the sim's first tick waits for the monitor, so the recording starts at the first tick
+        self.sim_params = {"mode": mode, "wait_for_monitor": True, **(sim_params or {})}
         self.monitor_params = dict(monitor_params or {})
         self.in_process = in_process
         self.start_timeout = start_timeout
@@ -101,8 +97,8 @@ class Rig:
 
     # ----- life cycle -------------------------------------------------------------------------------
     def start(self) -> Rig:
-        """Start the monitor and the sim (fast and lockstep modes: both at once; realtime: the sim once the monitor
-        records) and wait until both talk; returns self."""
+        """Start the monitor and the sim (at once: the sim's first tick waits for the monitor) and wait until both
+        talk; returns self."""
         try:
             if self.domain is None:
                 self._lease = lease_domain()
@@ -123,15 +119,11 @@ class Rig:
                 "bag_path": str(self.bag),
             }
             self._start_node("monitor", monitor, domain)
-            # a fast or lockstep sim's first tick waits for the monitor's readers (wait_for_monitor): it starts beside
-            # the monitor (the two starts overlap: ~1 s less); a realtime sim ticks at once, so it starts after
-            if self.mode != names.REALTIME:
-                self._start_node("sim", self.sim_params, domain)
+            # the sim's first tick waits for the monitor's readers (wait_for_monitor): the two starts overlap
+            self._start_node("sim", self.sim_params, domain)
             interval = FAST_MODE_READ_INTERVAL if self.mode == names.FAST else 0.0  # lockstep steps wait for states
             self.client = RigClient(domain, name="freefall_rig", namespace=self.namespace, min_interval=interval)
             self._wait(lambda: self.client.node.count_publishers(names.INDICATION) > 0, "freefall_monitor to start")
-            if self.mode == names.REALTIME:
-                self._start_node("sim", self.sim_params, domain)
             if self.mode == names.LOCKSTEP:
                 self._wait(lambda: self.client.node.count_publishers(names.RIG_STATE) > 0, "freefall_sim to start")
                 self._wait(lambda: self.client._release.get_subscription_count() > 0, "freefall_sim to subscribe")

@@ -44,7 +44,7 @@ def generate_launch_description() -> LaunchDescription:
                 executable="sim_node",
                 name="freefall_sim",
                 namespace=namespace,
-                parameters=[{"mode": mode, "wait_for_monitor": PythonExpression(["'", mode, "' != 'realtime'"])}],
+                parameters=[{"mode": mode, "wait_for_monitor": True}],
                 output="screen",
             ),
         ]

@@ -149,8 +149,8 @@ class SimNode(Node):
             self,
             "wait_for_monitor",
             False,
-            "fast and lockstep modes: tick only once freefall_monitor subscribes to the tick topics, so its "
-            "recording starts at the first tick (lockstep: the first step is refused until then)",
+            "tick only once freefall_monitor subscribes to the tick topics, so its recording starts at the first "
+            "tick (lockstep: the first step is refused until then)",
         )
         params_file = declare_text(
             self,
@@ -413,6 +413,8 @@ class SimNode(Node):
         for timer in self._own_timers:
             timer.cancel()
         try:
+            if not self._waited_for_monitor():
+                return
             if self.mode == names.REALTIME:
                 self._realtime_loop()
             else:
@@ -520,16 +522,20 @@ class SimNode(Node):
             return
         self._priority_in_force, self._scheduling = priority, f"SCHED_FIFO {priority}"
 
-    def _fast_loop(self) -> None:
-        """Tick back to back, handing the GIL over between ticks, within fast_max_lead of the monitor (and, with
-        wait_for_monitor, only once it has subscribed)."""
+    def _waited_for_monitor(self) -> bool:
+        """With wait_for_monitor, before the first tick: until freefall_monitor subscribes (heartbeats and
+        diagnostics go on meanwhile). False if the node stopped first."""
         if self.wait_for_monitor and self.core.ticks == 0:
             self._activity = Activity.WAITING_FOR_MONITOR
             while not self._monitor_subscribed():
                 self._publish_due()
                 if self._stop.wait(FAST_MODE_WAIT * 10):
-                    return
+                    return False
             self._activity = Activity.TICKING
+        return True
+
+    def _fast_loop(self) -> None:
+        """Tick back to back, handing the GIL over between ticks, within fast_max_lead of the monitor."""
         while not self._stop.is_set() and self.context.ok():
             if not self._wait_while_held():
                 break
@@ -559,8 +565,8 @@ class SimNode(Node):
 
     def _monitor_subscribed(self) -> bool:
         """Whether freefall_monitor (in this namespace) subscribes to every tick topic, and is matched."""
-        publishers = (self._state_pub, self._joint_pub, self._clock_pub)
-        return all(p is not None and subscribers_matched(self, p, names.MONITOR_NODE) for p in publishers)
+        publishers = (self._state_pub, self._joint_pub, self._clock_pub)  # no /clock in realtime mode
+        return all(subscribers_matched(self, p, names.MONITOR_NODE) for p in publishers if p is not None)
 
     def _tick(self, publish: bool = True, unless_held: bool = False) -> None:
         """One tick; with ``unless_held`` none if a hold came since the caller looked (the hold's answer then gave
