@@ -71,6 +71,32 @@ def test_messages_waiting_on_several_topics_are_handed_over_in_the_order_they_we
     assert received == sent
 
 
+def test_a_stopped_intake_drains_what_its_readers_received_and_did_not_take(nodes):
+    """The monitor, stopped behind a fast sim: what reached its readers is still judged and recorded, in order."""
+    listener, talker = nodes
+    received: list[tuple[str, str]] = []
+    intake = Intake(
+        listener,
+        TOPICS,
+        1000,
+        lambda topic, data, _: received.append((topic, deserialize_message(data, String).data)),
+        threading.RLock(),
+    )
+    publishers = {topic: talker.create_publisher(String, topic, 1000) for topic, _ in TOPICS}
+    wait_until(lambda: all(p.get_subscription_count() for p in publishers.values()), "match")
+    intake.start()
+    intake.stop()  # stopped before anything came
+    sent = [(TOPICS[k % 2][0], str(k)) for k in range(50)]
+    for topic, text in sent:
+        publishers[topic].publish(String(data=text))
+    for publisher in publishers.values():  # in the listener's readers (reliable: acknowledged)
+        assert publisher.wait_for_all_acked(Duration(seconds=10))
+    assert received == []
+    assert intake.drain() == len(sent)
+    assert received == sent
+    assert intake.drain() == 0  # each message once
+
+
 def publish_every(publisher, period: float, count: int) -> threading.Thread:
     """Publish ``count`` numbered Strings, one every ``period`` s, on a thread of their own (started)."""
 

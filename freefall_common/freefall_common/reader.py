@@ -133,6 +133,19 @@ class Reader:
         if self._thread.is_alive():
             self._thread.join()
 
+    def drain(self) -> int:
+        """Once stopped: hand over, in one batch, every message still waiting (received and not yet taken when
+        the thread stopped); returns how many."""
+        assert not self._thread.is_alive(), "drain() after stop()"
+        batch = [
+            (topic, taken)
+            for topic, subscription, _ in self._subscriptions
+            if (taken := take_waiting(subscription, None))
+        ]
+        if batch:
+            self._handle(batch)
+        return sum(len(taken) for _, taken in batch)
+
     def _run(self) -> None:
         context = self._node.context
         wait_set = _rclpy.WaitSet(len(self._subscriptions), 0, 0, 0, 0, 0, context.handle)

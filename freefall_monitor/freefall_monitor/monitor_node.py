@@ -444,12 +444,18 @@ class MonitorNode(Node):
         self._publish(self._diag_pub, names.DIAGNOSTICS, array)
 
     def destroy_node(self) -> None:
-        """Stop the intake, close the bag (quietly: at shutdown the log's publisher may be gone), then the node."""
+        """Stop the intake, judge and record what it received and had not taken yet (a fast sim, stopped first, is
+        up to fast_max_lead ahead: its last ticks wait in the readers), close the bag (quietly: at shutdown the
+        log's publisher may be gone), then the node; the bag is closed whatever the last messages do."""
         self._intake.stop()
-        recorder, self.recorder = self.recorder, None
-        if recorder is not None:
-            recorder.close()
-        super().destroy_node()
+        try:
+            if self.context.ok():
+                self._intake.drain()
+        finally:
+            recorder, self.recorder = self.recorder, None
+            if recorder is not None:
+                recorder.close()
+            super().destroy_node()
 
 
 def main(args: list[str] | None = None) -> int:
