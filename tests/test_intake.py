@@ -45,7 +45,10 @@ def wait_until(done: Callable[[], bool], what: str, timeout: float = 10.0) -> No
         time.sleep(0.01)
 
 
-def test_messages_waiting_on_several_topics_are_handed_over_in_the_order_they_were_sent(nodes):
+def intake_of_both_topics(nodes: tuple[Node, Node]) -> tuple[Intake, Callable[[list], None], list]:
+    """An intake of TOPICS on the listener, noting ``(topic, text)`` of each message it hands over; a function
+    that sends ``(topic, text)`` pairs from the talker and returns once they are in the listener's readers
+    (reliable: acknowledged); the list of what was handed over."""
     listener, talker = nodes
     received: list[tuple[str, str]] = []
     intake = Intake(
@@ -57,12 +60,21 @@ def test_messages_waiting_on_several_topics_are_handed_over_in_the_order_they_we
     )
     publishers = {topic: talker.create_publisher(String, topic, 1000) for topic, _ in TOPICS}
     wait_until(lambda: all(p.get_subscription_count() for p in publishers.values()), "match")
+
+    def send(sent: list[tuple[str, str]]) -> None:
+        for topic, text in sent:
+            publishers[topic].publish(String(data=text))
+        for publisher in publishers.values():
+            assert publisher.wait_for_all_acked(Duration(seconds=10))
+
+    return intake, send, received
+
+
+def test_messages_waiting_on_several_topics_are_handed_over_in_the_order_they_were_sent(nodes):
+    intake, send, received = intake_of_both_topics(nodes)
     # sent before the intake runs, so that one wake-up finds them all waiting: a, b, b, a, b, a, ...
     sent = [(TOPICS[(k * k) % 3 % 2][0], str(k)) for k in range(2 * TAKE_LIMIT // 3)]
-    for topic, text in sent:
-        publishers[topic].publish(String(data=text))
-    for publisher in publishers.values():  # in the listener's readers (reliable: acknowledged)
-        assert publisher.wait_for_all_acked(Duration(seconds=10))
+    send(sent)
     intake.start()
     try:
         wait_until(lambda: len(received) >= len(sent), "messages")
@@ -73,24 +85,11 @@ def test_messages_waiting_on_several_topics_are_handed_over_in_the_order_they_we
 
 def test_a_stopped_intake_drains_what_its_readers_received_and_did_not_take(nodes):
     """The monitor, stopped behind a fast sim: what reached its readers is still judged and recorded, in order."""
-    listener, talker = nodes
-    received: list[tuple[str, str]] = []
-    intake = Intake(
-        listener,
-        TOPICS,
-        1000,
-        lambda topic, data, _: received.append((topic, deserialize_message(data, String).data)),
-        threading.RLock(),
-    )
-    publishers = {topic: talker.create_publisher(String, topic, 1000) for topic, _ in TOPICS}
-    wait_until(lambda: all(p.get_subscription_count() for p in publishers.values()), "match")
+    intake, send, received = intake_of_both_topics(nodes)
     intake.start()
     intake.stop()  # stopped before anything came
     sent = [(TOPICS[k % 2][0], str(k)) for k in range(50)]
-    for topic, text in sent:
-        publishers[topic].publish(String(data=text))
-    for publisher in publishers.values():  # in the listener's readers (reliable: acknowledged)
-        assert publisher.wait_for_all_acked(Duration(seconds=10))
+    send(sent)
     assert received == []
     assert intake.drain() == len(sent)
     assert received == sent

@@ -223,10 +223,10 @@ class MonitorNode(Node):
         self._intake.every(INDICATION_PERIOD, self._on_period)
         self._intake.every(DIAGNOSTICS_PERIOD, self._publish_diagnostics)
         if record_at_start:
-            key, value = ("bag_path", bag_path) if bag_path else ("bag_dir", str(self.bag_dir))
             try:
-                self.start_recording(Path(value).expanduser() if bag_path else None)
+                self.start_recording(Path(bag_path).expanduser() if bag_path else None)
             except (OSError, RecorderError) as err:
+                key, value = ("bag_path", bag_path) if bag_path else ("bag_dir", str(self.bag_dir))
                 raise StartupError(f"parameter {key} = {value!r}: cannot record there ({err})") from None
         self._intake.start()
 

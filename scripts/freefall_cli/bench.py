@@ -518,6 +518,8 @@ def bench_monitor(repeat: int) -> dict:
         f"the sim had the release: {fast['resume_s'] * 1000:.0f} ms); "
         f"{fast['recorded_states']} states recorded of {fast['ticks']} ticks"
     )
+    start = statistics.median(run["rig_start_s"] for run in runs)
+    print(f"  the rig's start (both nodes up, the monitor following the sim): {start:.2f} s (median of {repeat})")
     cost = fast["cpu_us_per_tick"]
     print(
         f"  running on after the report: {fast['steady_sim_seconds_per_wall_second']:.1f} sim s per wall s; CPU per "
@@ -546,6 +548,7 @@ def bench_monitor(repeat: int) -> dict:
         "monitor_cpu_percent_runs": shares,
         "fast": fast,
         "fast_runs": runs,
+        "rig_start_s": start,
         "transport_floor": floor,
         "fast_share_of_floor": share,
         "targets": targets,
@@ -621,8 +624,8 @@ def _fast_recording() -> dict:
     """Both nodes in fast mode, the monitor recording: one extension's sim seconds per wall second (held, once
     the monitor has judged the run-up: from the sim resuming with the release to the monitor's report; the
     resume, in it, waits until the sim has the release), the costs per tick of the rig running on after it
-    (:func:`_fast_cost_per_tick`), and how many of the sim's ticks the bag holds (every one, from the first tick
-    to the end). The bag is removed."""
+    (:func:`_fast_cost_per_tick`), how many of the sim's ticks the bag holds (every one, from the first tick to
+    the end), and how long the rig took to start (s). The bag is removed."""
     import shutil
     import tempfile
     import time
@@ -636,7 +639,10 @@ def _fast_recording() -> dict:
 
     work = Path(tempfile.mkdtemp(prefix="freefall-bench-"))
     try:
-        with Rig("fast", bag_dir=work / "bag") as rig:
+        rig = Rig("fast", bag_dir=work / "bag")
+        starting = time.monotonic()
+        with rig:
+            start_s = time.monotonic() - starting  # both nodes up and the monitor following the sim
             # held, the release is stamped for the sim time it holds at: the extension starts as the ticking
             # resumes (a release sent to a sim running free lands some ticks after any reading of its time)
             released_at = rig.hold()
@@ -659,6 +665,7 @@ def _fast_recording() -> dict:
         "simulated_s": locked_at - released_at,
         "wall_s": wall,
         "resume_s": resumed - began,
+        "rig_start_s": start_s,
         "sim_seconds_per_wall_second": (locked_at - released_at) / wall,
         "recorded_states": len(set(stamps)),
         "ticks": ticks,
