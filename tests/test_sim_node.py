@@ -541,7 +541,6 @@ def test_fuzzed_commands_neither_crash_nor_corrupt_the_node(start_sim):
     )
     # after a reset the node still flies a nominal extension exactly
     assert client.reset().success
-    reset_mark = client.state_count()
     client.set_flight_condition(
         true_airspeed=90.0,
         pressure_altitude=1524.0,
@@ -550,10 +549,9 @@ def test_fuzzed_commands_neither_crash_nor_corrupt_the_node(start_sim):
         angle_of_attack=0.0698,
         normal_load_factor=1.0,
     )
-    # commands on different topics have no order: wait until the nominal condition is in force
-    # (and a state with every gear up-locked: the stream after it is all post-reset); on a busy machine the
-    # client trails a fast sim by up to its 10,000-state queue, hence the bound of the next wait
-    nominal = client.wait_for_state(
+    # commands on different topics have no order: wait until the nominal condition is in force, every gear
+    # up-locked (the stream after it is all post-reset); both conditions last, so the newest state tells
+    client.wait_for_latest(
         lambda s: (
             s.flight_condition.normal_load_factor == 1.0
             and s.flight_condition.true_airspeed == 90.0
@@ -564,13 +562,11 @@ def test_fuzzed_commands_neither_crash_nor_corrupt_the_node(start_sim):
         ),
         60,
         "the nominal flight condition, gears up",
-        after=reset_mark,
     )
-    mark = client.snapshot().index(nominal) + 1
     client.release()
     # the sim's own solver-located locks (a client that falls behind a fast sim may lose states, so the
     # stream's tick stamps are not used here): bit for bit the offline extension
-    locked = client.wait_for_state(all_locked, 60, "all gears down-locked", after=mark)
+    locked = client.wait_for_latest(all_locked, 60, "all gears down-locked")
     for gear_id, expected in offline().items():
         assert gear(locked, gear_id).extension_time == expected
 

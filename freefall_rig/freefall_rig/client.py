@@ -250,6 +250,25 @@ class RigClient:
         self.wait_for(look, timeout, what)
         return found[0]
 
+    def wait_for_latest(
+        self, predicate: Callable[[object], bool], timeout: float = DEFAULT_TIMEOUT, what: str = "state"
+    ) -> object:
+        """The newest RigState received, once ``predicate`` holds for it. For a condition that lasts once met (a
+        gear down-locked, a command in force): each poll builds one state, where :meth:`wait_for_state` builds
+        every state it looks at, and a free-running fast sim sends thousands a second (a busy client that
+        looked at each fell further behind the longer it looked)."""
+        found: list = []
+
+        def look() -> bool:
+            state = self.latest()
+            if state is not None and predicate(state):
+                found.append(state)
+                return True
+            return False
+
+        self.wait_for(look, timeout, what)
+        return found[0]
+
     def wait_for_sim(self, timeout: float = DEFAULT_TIMEOUT) -> None:
         """Until the sim node publishes states and has discovered this client's command publishers."""
         self.wait_for(lambda: self.latest() is not None, timeout, "RigState from freefall_sim")
