@@ -112,6 +112,25 @@ def test_two_rigs_in_their_own_namespaces_share_a_domain_and_stay_apart(rig_fact
         assert not b.client.reports and len(a.client.reports) == 1
 
 
+def test_wait_phase_waits_for_the_phase_from_now_on_not_one_seen_before(rig_factory):
+    """A second extension's wait_phase returns that extension's lock, not the first one's (nor, after a reset,
+    the up-locked state of the rig's start)."""
+    rig = rig_factory("fast")
+    rig.release()
+    first_lock = rig.wait_phase("nose_gear", "DOWNLOCKED")
+    rig.wait_phase("right_main_gear", "DOWNLOCKED")
+    rig.reset()
+    assert all(g.phase == 0 for g in rig.latest_state().gears)  # reset returned once the states showed it
+    reset_seen = rig.sim_time
+    up = rig.wait_phase("nose_gear", "UPLOCKED")
+    assert stamp_seconds(up.header.stamp) > stamp_seconds(first_lock.header.stamp)
+    second_release = rig.sim_time + 0.5
+    rig.release(at=second_release)
+    assert rig.wait_phase("nose_gear", "UPLOCKED") is not None  # already in phase: at once
+    second_lock = rig.wait_phase("nose_gear", "DOWNLOCKED")
+    assert stamp_seconds(second_lock.header.stamp) > second_release + 6.0 > reset_seen  # its own extension
+
+
 def test_a_fast_rigs_client_keeps_every_state_in_few_wake_ups(rig_factory):
     """On a fast rig the client's reader rests between wake-ups (each costs CPU the nodes lack) and still keeps
     every state the sim sent."""

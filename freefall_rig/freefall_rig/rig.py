@@ -314,10 +314,15 @@ class Rig:
             raise RigError(f"resume failed: {response.message}")
 
     def reset(self) -> None:
-        """All gears back to up-locked, faults cleared (the sim's reset service)."""
+        """All gears back to up-locked, faults cleared (the sim's reset service). Fast and realtime: returns once
+        the sim's states show it (their ``reset_count``), so that no state of before it is read after it
+        (a lockstep sim shows it at its next step)."""
+        resets_before = self.client.latest().reset_count
         response = self.client.reset()
         if not response.success:
             raise RigError(f"reset failed: {response.message}")
+        if self.mode != names.LOCKSTEP:
+            self._wait(lambda: self.client.latest().reset_count > resets_before, "the reset in the sim's state")
 
     def _first_step(self) -> None:
         """Lockstep: the first tick, once the sim takes it (with wait_for_monitor it refuses until the monitor
@@ -363,10 +368,15 @@ class Rig:
         return seen
 
     def wait_phase(self, gear_id: str, phase: str, timeout: float = 60.0) -> RigState:
-        """Wait until ``gear_id`` is in ``phase`` (UPLOCKED, IN_TRANSIT, DOWNLOCKED); returns that state."""
+        """Wait until ``gear_id`` is in ``phase`` (UPLOCKED, IN_TRANSIT, DOWNLOCKED) in the newest state received
+        or one after it (at once when it already is); returns that state. States from before the call are not
+        looked at: a second extension's wait is for its own lock."""
         index, wanted = gear_index(gear_id), Phase[phase]
+        newest = max(0, self.client.state_count() - 1)
         try:
-            return self.client.wait_for_state(lambda s: s.gears[index].phase == wanted, timeout, f"{gear_id} {phase}")
+            return self.client.wait_for_state(
+                lambda s: s.gears[index].phase == wanted, timeout, f"{gear_id} {phase}", after=newest
+            )
         except TimeoutError as err:
             self._check_alive()
             raise RigError(str(err)) from None
