@@ -14,8 +14,8 @@ import pytest
 
 from freefall_monitor.monitor import Monitor
 from freefall_rig.rig import Rig
-from freefall_rig.runner import run_scenario, settle_time
-from freefall_rig.scenario import ScenarioError, load_scenario
+from freefall_rig.runner import judge_expectations, run_scenario, settle_time
+from freefall_rig.scenario import ScenarioError, load_scenario, parse_scenario
 
 ROOT = Path(os.environ["FREEFALL_ROOT"])
 LIBRARY = sorted((ROOT / "scenarios").glob("*.yaml"))
@@ -34,6 +34,7 @@ REQUIRED = {
     "downlock-sensor-failure",
     "clogged-restrictor",
     "reset-and-second-extension",
+    "uplock-jam-cleared-by-reset",
 }
 
 
@@ -104,6 +105,44 @@ def test_scenario_report_equals_replay_of_its_bag(tmp_path):
             assert document["gears"][gear_id][key] == gear[key], (gear_id, key)
 
 
+def test_every_extension_is_judged_not_only_the_last(tmp_path):
+    # A jammed nose uplock fails the first extension; a reset clears it and the second passes. Judged on the
+    # last report alone, the run (and its replay) said PASS.
+    path = ROOT / "scenarios" / "uplock_jam_cleared_by_reset.yaml"
+    bag = tmp_path / "bag"
+    result = run_scenario(load_scenario(path), mode="fast", bag=bag, in_process=True)
+    assert result.ok, "\n".join(result.failures)
+    assert [r.passed for r in result.reports] == [False, True]
+    document = result.document()
+    assert [e["report"]["passed"] for e in document["extension_reports"]] == [False, True]
+    assert not document["extension_reports"][0]["gears"]["nose_gear"]["locked"]
+    assert document["extension_reports"][1]["gears"]["nose_gear"]["locked"]
+    assert document["report"] == document["extension_reports"][1]["report"]
+
+    every_passes = parse_scenario({"timeline": [{"at": 1, "release": "all"}], "expect": {"reports": 2}}, "t", "t")
+    failures = judge_expectations(every_passes, result, expected_reports=2)
+    assert len(failures) == 1 and failures[0].startswith("extension 1 of 2: expected the monitor to say PASS")
+    assert "GEAR NOT DOWN" in result.indication_messages
+
+    replayed = subprocess.run(
+        [sys.executable, "-m", "freefall_cli", "replay", str(bag), "--json"],
+        capture_output=True,
+        text=True,
+        timeout=120,
+    )
+    replay = json.loads(replayed.stdout)
+    assert replayed.returncode == 1 and replay["passed"] is False
+    assert [e["passed"] for e in replay["extension_reports"]] == [False, True]
+    assert [e["summary"] for e in replay["extension_reports"]] == [r.summary for r in result.reports]
+    assert replay["extension_reports"][0]["failed_gear_ids"] == ["nose_gear"]
+    text = subprocess.run(
+        [sys.executable, "-m", "freefall_cli", "replay", str(bag)], capture_output=True, text=True, timeout=120
+    )
+    assert text.returncode == 1
+    assert "extension 1 of 2: " + result.reports[0].summary in text.stdout
+    assert "extension 2 of 2: " + result.reports[1].summary in text.stdout
+
+
 def rig_processes(marker: str) -> list[psutil.Process]:
     found = []
     for proc in psutil.process_iter(["cmdline"]):
@@ -150,6 +189,18 @@ def test_killing_the_runner_leaves_no_node_and_a_bag_that_opens(tmp_path, sig):
         assert reader.message_count > 100
 
 
+@pytest.mark.unit
+def test_an_extensions_entry_replaces_what_it_gives_and_keeps_the_rest():
+    timeline = [{"at": 1, "release": "all"}, {"at": 20, "reset": True}, {"at": 21, "release": "all"}]
+    expect = {"passed": False, "gears": {"nose_gear": {"locked": False}}, "extensions": [{}, {"passed": True}]}
+    scenario = parse_scenario({"timeline": timeline, "expect": expect}, "t", "t")
+    first, second = scenario.expectation(0), scenario.expectation(1)
+    assert (first.passed, second.passed) == (False, True)
+    assert first.gears == second.gears == scenario.expect_gears and not first.gears["nose_gear"].locked
+    without = parse_scenario({"timeline": timeline, "expect": {"passed": False}}, "t", "t")
+    assert [without.expectation(i).passed for i in (0, 1)] == [False, False]  # the top level holds for each
+
+
 @pytest.mark.parametrize(
     ("text", "words"),
     [
@@ -171,6 +222,14 @@ def test_killing_the_runner_leaves_no_node_and_a_bag_that_opens(tmp_path, sig):
             ["line 5", "'time'", "empty"],
         ),
         ("timeline:\n  - {at: 1, release: all}\nexpect:\n  indication: {must: [GEAR UP]}\n", ["'must'", "GEAR UP"]),
+        (
+            "timeline:\n  - {at: 1, release: all}\nexpect:\n  extensions: [{}, {}]\n",
+            ["line 4", "'extensions'", "one entry per extension report", "(1:"],
+        ),
+        (
+            "timeline:\n  - {at: 1, release: all}\nexpect:\n  reports: 1\n  extensions:\n    - {pased: true}\n",
+            ["line 6", "'pased'", "allowed: passed, gears"],
+        ),
         ("timline:\n  - {at: 1, release: all}\n", ["line 1", "'timline'", "allowed"]),
         ("timeline:\n  - {at: 1, release: all\n", ["not valid YAML"]),
     ],

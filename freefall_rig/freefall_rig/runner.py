@@ -13,7 +13,7 @@ from freefall_common.stamps import nanoseconds
 from freefall_common.summary import gear_result, gear_verdict
 from freefall_rig.client import stamp_seconds
 from freefall_rig.rig import Rig
-from freefall_rig.scenario import START_MARGIN, Event, Scenario
+from freefall_rig.scenario import START_MARGIN, Event, ExtensionExpectation, Scenario
 
 TICK = 0.01  # s, the sim's default tick (lockstep runs step in it)
 REPORT_MARGIN = 5.0  # s of sim time past the longest limit before a report is given up on
@@ -36,8 +36,9 @@ class ScenarioResult:
     def ok(self) -> bool:
         return not self.failures
 
-    def gears(self) -> dict[str, dict]:
-        """The last report's events in ``freefall simulate``'s per-gear JSON shape (plus the verdict)."""
+    def gears(self, index: int = -1) -> dict[str, dict]:
+        """A report's events (the last one's by default) in ``freefall simulate``'s per-gear JSON shape (plus the
+        verdict)."""
         if not self.reports:
             return {}
         return {
@@ -53,22 +54,28 @@ class ScenarioResult:
                 energy_ok=e.energy_ok,
                 detail=e.detail,
             )
-            for e in self.reports[-1].events
+            for e in self.reports[index].events
         }
 
     def document(self) -> dict:
-        """The ``--json`` output."""
-        last = self.reports[-1] if self.reports else None
+        """The ``--json`` output: ``report`` and ``gears`` are the last extension's, ``extension_reports`` every
+        extension's in order."""
+        every = [
+            {
+                "report": {"passed": r.passed, "summary": r.summary, "failed_gear_ids": list(r.failed_gear_ids)},
+                "gears": self.gears(index),
+            }
+            for index, r in enumerate(self.reports)
+        ]
         return {
             "scenario": self.scenario.name,
             "mode": self.mode,
             "ok": self.ok,
             "failures": self.failures,
-            "gears": self.gears(),
-            "report": None
-            if last is None
-            else {"passed": last.passed, "summary": last.summary, "failed_gear_ids": list(last.failed_gear_ids)},
+            "gears": every[-1]["gears"] if every else {},
+            "report": every[-1]["report"] if every else None,
             "reports": len(self.reports),
+            "extension_reports": every,
             "indication_messages": self.indication_messages,
             "bag": str(self.bag),
         }
@@ -187,13 +194,26 @@ def judge_expectations(scenario: Scenario, result: ScenarioResult, expected_repo
     wanted = scenario.expect_reports if scenario.expect_reports is not None else expected_reports
     if len(result.reports) != wanted:
         failures.append(f"expected {wanted} extension report(s), got {len(result.reports)}")
-    if not result.reports:
-        return failures
-    report = result.reports[-1]
-    if report.passed != scenario.expect_passed:
-        failures.append(f"expected the monitor to say {'PASS' if scenario.expect_passed else 'FAIL'}: {report.summary}")
-    gears = result.gears()
-    for gear_id, expectation in scenario.expect_gears.items():
+    for index in range(len(result.reports)):
+        which = f"extension {index + 1} of {len(result.reports)}: " if len(result.reports) > 1 else ""
+        failures += [which + failure for failure in _report_failures(scenario.expectation(index), result, index)]
+    for text in scenario.must_show:
+        if text not in result.indication_messages:
+            failures.append(f"indication {text!r} never shown")
+    for text in scenario.must_not_show:
+        if text in result.indication_messages:
+            failures.append(f"indication {text!r} shown")
+    return failures
+
+
+def _report_failures(expected: ExtensionExpectation, result: ScenarioResult, index: int) -> list[str]:
+    """How the report of extension ``index`` differs from what was expected of it."""
+    failures = []
+    report = result.reports[index]
+    if report.passed != expected.passed:
+        failures.append(f"expected the monitor to say {'PASS' if expected.passed else 'FAIL'}: {report.summary}")
+    gears = result.gears(index)
+    for gear_id, expectation in expected.gears.items():
         gear = gears.get(gear_id)
         if gear is None:
             failures.append(f"{gear_id}: not in the report (not released?)")
@@ -218,10 +238,4 @@ def judge_expectations(scenario: Scenario, result: ScenarioResult, expected_repo
                 f"{gear_id}: lock energy {gear['kinetic_energy_at_lock']:.2f} J outside "
                 f"[{expectation.energy[0]:g}, {expectation.energy[1]:g}] J"
             )
-    for text in scenario.must_show:
-        if text not in result.indication_messages:
-            failures.append(f"indication {text!r} never shown")
-    for text in scenario.must_not_show:
-        if text in result.indication_messages:
-            failures.append(f"indication {text!r} shown")
     return failures

@@ -14,12 +14,18 @@ Schema (YAML; times in s, SI units, radians; every key optional except ``timelin
       - {at: 1.0, flight_condition: {roll: 0.1}}
       - {at: 1.0, release: all}           # or a list of gear ids
       - {at: 25.0, reset: true}
-    expect:                               # checked on the last extension's report (all optional)
+    expect:                               # all optional
       passed: true                        # the monitor's verdict (default true: a FAIL fails the run)
       reports: 1                          # how many extension reports the run produces
       gears:
         nose_gear: {locked: true, time: [6.0, 7.5], energy: [5, 80]}
+      extensions:                         # one entry per extension report, in order; each entry's
+        - {passed: false, gears: {nose_gear: {locked: false}}}  # passed / gears replace the ones above
+        - {}                              # for that extension ({}: as above)
       indication: {must: [GEAR DISAGREE], must_not: [GEAR NOT DOWN]}
+
+``passed`` and ``gears`` are checked on every extension's report (a run with a reset and a second release has
+two), unless ``extensions`` says otherwise for one of them; the indication over the whole run.
 
 A bad scenario raises :class:`ScenarioError` naming the file, the line and the field.
 """
@@ -82,6 +88,14 @@ class GearExpectation:
     energy: tuple[float, float] | None = None
 
 
+@dataclass(frozen=True)
+class ExtensionExpectation:
+    """What one extension's report must say."""
+
+    passed: bool = True
+    gears: dict[str, GearExpectation] = field(default_factory=dict)
+
+
 @dataclass
 class Scenario:
     """A validated scenario."""
@@ -97,6 +111,7 @@ class Scenario:
     expect_passed: bool = True
     expect_reports: int | None = None
     expect_gears: dict[str, GearExpectation] = field(default_factory=dict)
+    expect_extensions: list[ExtensionExpectation] = field(default_factory=list)  # per report; empty: all alike
     must_show: list[str] = field(default_factory=list)
     must_not_show: list[str] = field(default_factory=list)
 
@@ -110,6 +125,12 @@ class Scenario:
             elif event.kind == "release" and armed:
                 count, armed = count + 1, False
         return count
+
+    def expectation(self, index: int) -> ExtensionExpectation:
+        """What the report of extension ``index`` (0-based) must say."""
+        if index < len(self.expect_extensions):
+            return self.expect_extensions[index]
+        return ExtensionExpectation(self.expect_passed, self.expect_gears)
 
 
 class _Checker:
@@ -287,17 +308,59 @@ def _event(check: _Checker, data: dict, entry: object) -> Event:
 
 
 def _expect(check: _Checker, expect: dict, scenario: Scenario) -> None:
-    check.keys(expect, ("passed", "reports", "gears", "indication"))
-    if "passed" in expect:
-        if not isinstance(expect["passed"], bool):
-            check.fail(expect, "passed", "must be true or false")
-        scenario.expect_passed = expect["passed"]
+    check.keys(expect, ("passed", "reports", "gears", "extensions", "indication"))
+    scenario.expect_passed = _passed(check, expect, scenario.expect_passed)
     if "reports" in expect:
         reports = check.number(expect, "reports", expect["reports"], 0, 100)
         if not reports.is_integer():
             check.fail(expect, "reports", f"= {reports:g} is not a whole number of reports")
         scenario.expect_reports = int(reports)
-    gears = check.mapping(expect, "gears", expect["gears"]) if "gears" in expect else {}
+    scenario.expect_gears = _gears(check, expect, {})
+    if "extensions" in expect:
+        entries = expect["extensions"]
+        wanted = scenario.expect_reports if scenario.expect_reports is not None else scenario.extensions
+        if not isinstance(entries, list) or len(entries) != wanted:
+            check.fail(
+                expect,
+                "extensions",
+                f"must be a list with one entry per extension report the run produces ({wanted}: expect.reports, "
+                f"else one per release after the start or a reset), not {entries!r}",
+            )
+        for entry in entries:
+            entry = check.mapping(expect, "extensions", entry)
+            check.keys(entry, ("passed", "gears"))
+            scenario.expect_extensions.append(
+                ExtensionExpectation(
+                    _passed(check, entry, scenario.expect_passed), _gears(check, entry, scenario.expect_gears)
+                )
+            )
+    if "indication" in expect:
+        indication = check.mapping(expect, "indication", expect["indication"])
+        check.keys(indication, ("must", "must_not"))
+        for key, target in (("must", scenario.must_show), ("must_not", scenario.must_not_show)):
+            for text in indication.get(key, []):
+                if text not in MESSAGES:
+                    check.fail(
+                        indication, key, f"{text!r} is not an indication message; allowed: {', '.join(MESSAGES)}"
+                    )
+                target.append(text)
+
+
+def _passed(check: _Checker, where: dict, default: bool) -> bool:
+    """``where['passed']``, or ``default`` when not given."""
+    if "passed" not in where:
+        return default
+    if not isinstance(where["passed"], bool):
+        check.fail(where, "passed", "must be true or false")
+    return where["passed"]
+
+
+def _gears(check: _Checker, where: dict, default: dict[str, GearExpectation]) -> dict[str, GearExpectation]:
+    """The per-gear expectations of ``where['gears']``, or ``default`` when not given."""
+    if "gears" not in where:
+        return default
+    gears = check.mapping(where, "gears", where["gears"])
+    expectations = {}
     for gear_id, values in gears.items():
         check.gear(gears, gear_id, gear_id)
         values = check.mapping(gears, gear_id, values)
@@ -311,14 +374,5 @@ def _expect(check: _Checker, expect: dict, scenario: Scenario) -> None:
             expectation.time = check.band(values, "time", values["time"])
         if "energy" in values:
             expectation.energy = check.band(values, "energy", values["energy"])
-        scenario.expect_gears[gear_id] = expectation
-    if "indication" in expect:
-        indication = check.mapping(expect, "indication", expect["indication"])
-        check.keys(indication, ("must", "must_not"))
-        for key, target in (("must", scenario.must_show), ("must_not", scenario.must_not_show)):
-            for text in indication.get(key, []):
-                if text not in MESSAGES:
-                    check.fail(
-                        indication, key, f"{text!r} is not an indication message; allowed: {', '.join(MESSAGES)}"
-                    )
-                target.append(text)
+        expectations[gear_id] = expectation
+    return expectations

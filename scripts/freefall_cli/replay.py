@@ -86,8 +86,10 @@ def _readable(error: Exception, bag: Path) -> CliError:
 
 
 def replay_document(bag: Path) -> tuple[dict, Replay]:
-    """The replay's JSON document and the Replay itself. A verdict over a damaged or cut recording says so
-    (``report.passed`` is then false, and ``damage`` lists what could not be read)."""
+    """The replay's JSON document and the Replay itself. ``report`` and ``gears`` are the last extension's,
+    ``extension_reports`` every extension's in order, and ``passed`` says whether every one passed. A verdict over a
+    damaged or cut recording says so (``passed`` and each ``passed`` are then false, and ``damage`` lists what could
+    not be read)."""
     from rosbags.rosbag2 import ReaderError
 
     from freefall_monitor.reading import RecordingError
@@ -105,8 +107,10 @@ def replay_document(bag: Path) -> tuple[dict, Replay]:
         # what was lost may hold the extension's end: say so, and judge nothing (never a bare error or PASS)
         summary = f"DAMAGED RECORDING ({lost}): no completed extension in the {result.states} states that could be read"
         return {
+            "passed": False,
             "gears": {},
             "report": {"passed": False, "failed_gear_ids": [], "summary": summary, "outcome": "NOT_JUDGED"},
+            "extension_reports": [],
             "damaged": True,
             "damage": [d.as_dict() for d in result.damage],
             "incomplete_files": result.incomplete,
@@ -115,18 +119,23 @@ def replay_document(bag: Path) -> tuple[dict, Replay]:
             "recorded_report": None,
             "states": result.states,
         }, result
-    report = result.reports[-1]
-    summary = report.summary
-    if damaged:
-        summary = f"DAMAGED RECORDING ({lost}): the verdict covers only what could be read - {summary}"
-    document = {
-        "gears": {v.gear_id: v.summary() for v in report.verdicts},
-        "report": {
+    head = f"DAMAGED RECORDING ({lost}): the verdict covers only what could be read - " if damaged else ""
+    extensions = [
+        {
             "passed": report.passed and not damaged,
             "failed_gear_ids": report.failed_gear_ids,
-            "summary": summary,
+            "summary": head + report.summary,
             "outcome": report.outcome.name,
-        },
+            "gears": {v.gear_id: v.summary() for v in report.verdicts},
+        }
+        for report in result.reports
+    ]
+    last = extensions[-1]
+    document = {
+        "passed": all(extension["passed"] for extension in extensions),
+        "gears": last["gears"],
+        "report": {key: value for key, value in last.items() if key != "gears"},
+        "extension_reports": extensions,
         "damaged": damaged,
         "damage": [d.as_dict() for d in result.damage],
         "incomplete_files": result.incomplete,
@@ -178,7 +187,7 @@ def plot_recording(result: Replay, out_dir: Path, title_suffix: str = "") -> lis
 
 
 def run_replay(args: argparse.Namespace) -> int:
-    """Print the recomputed verdict; 0 if it passed over an undamaged recording, 1 if not."""
+    """Print the recomputed verdicts; 0 if every extension passed over an undamaged recording, 1 if not."""
     bag = _existing(args.bag)
     document, result = replay_document(bag)
     if args.plot and result.reports:
@@ -187,14 +196,19 @@ def run_replay(args: argparse.Namespace) -> int:
         json.dump(document, sys.stdout, indent=2)
         print()
     else:
-        print(document["report"]["summary"])
-        for gear_id, gear in document["gears"].items():
-            print(f"  {gear_id:<16} {gear['detail']}")
+        extensions = document["extension_reports"]
+        if not extensions:
+            print(document["report"]["summary"])
+        for number, extension in enumerate(extensions, 1):
+            which = f"extension {number} of {len(extensions)}: " if len(extensions) > 1 else ""
+            print(which + extension["summary"])
+            for gear_id, gear in extension["gears"].items():
+                print(f"  {gear_id:<16} {gear['detail']}")
         if document["indication_messages"]:
             print(f"indication messages seen: {', '.join(document['indication_messages'])}")
         for path in document.get("plots", []):
             print(f"plot: {path}")
-    return 0 if document["report"]["passed"] else 1
+    return 0 if document["passed"] else 1
 
 
 def run_info(args: argparse.Namespace) -> int:

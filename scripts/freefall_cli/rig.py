@@ -110,19 +110,21 @@ def requested_domain(args: argparse.Namespace) -> int | None:
 
 
 def _print(document: dict) -> None:
-    report = document["report"]
-    if report is None:
+    extensions = document["extension_reports"]
+    if not extensions:
         print("no extension report from the monitor")
-    else:
-        print(f"monitor verdict: {'PASS' if report['passed'] else 'FAIL'}")
-    print(f"{'gear':<16} {'locked':>6} {'time (s)':>9} {'KE lock (J)':>12}  verdict")
-    for gear_id, gear in document["gears"].items():
-        time = f"{gear['extension_time']:.3f}" if gear["locked"] else "-"
-        energy = f"{gear['kinetic_energy_at_lock']:.2f}" if gear["locked"] else "-"
-        verdict = "ok" if gear["time_ok"] and gear["energy_ok"] else "FAIL"
-        print(
-            f"{gear_id:<16} {'yes' if gear['locked'] else 'NO':>6} {time:>9} {energy:>12}  {verdict}: {gear['detail']}"
-        )
+    for number, extension in enumerate(extensions, 1):
+        which = f"extension {number} of {len(extensions)}: " if len(extensions) > 1 else ""
+        print(f"{which}monitor verdict: {'PASS' if extension['report']['passed'] else 'FAIL'}")
+        print(f"{'gear':<16} {'locked':>6} {'time (s)':>9} {'KE lock (J)':>12}  verdict")
+        for gear_id, gear in extension["gears"].items():
+            time = f"{gear['extension_time']:.3f}" if gear["locked"] else "-"
+            energy = f"{gear['kinetic_energy_at_lock']:.2f}" if gear["locked"] else "-"
+            verdict = "ok" if gear["time_ok"] and gear["energy_ok"] else "FAIL"
+            print(
+                f"{gear_id:<16} {'yes' if gear['locked'] else 'NO':>6} {time:>9} {energy:>12}  "
+                f"{verdict}: {gear['detail']}"
+            )
     print(f"indication messages seen: {', '.join(document['indication_messages']) or 'none'}")
     if document["failures"]:
         print("EXPECTATIONS NOT MET:")
