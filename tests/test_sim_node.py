@@ -412,9 +412,17 @@ def test_a_sim_waiting_for_the_monitor_ticks_only_once_the_monitor_subscribes(no
         client.wait_for(lambda: ticking() is not None, 20, "the sim's diagnostics while it ticks")
         values = ticking()
         stamp = float(values["stamp"])
-        client.wait_for_state(lambda s: stamp_seconds(s.header.stamp) > stamp, 20, "a state after them")
+        before = [0]  # the states up to the diagnostics' stamp, counted as they are looked at (in the order taken):
+
+        def counted_past(state: object) -> bool:  # each built once (a fast sim sends thousands a second)
+            if stamp_seconds(state.header.stamp) > stamp:
+                return True
+            before[0] += 1
+            return False
+
+        client.wait_for_state(counted_past, 20, "a state after them")
         made = round(float(values["sim_time"]) / TICK) - int(values["overruns"])
-        assert len([s for s in client.snapshot() if stamp_seconds(s.header.stamp) <= stamp]) == made, values
+        assert before[0] == made, values
     finally:
         client.close()
 
