@@ -209,7 +209,7 @@ class ExtensionJudge:
     limits: dict[str, GearLimits] = field(default_factory=lambda: dict(DEFAULT_LIMITS))
     _tracks: dict[str, _Track] = field(default_factory=lambda: {g: _Track() for g in GEAR_IDS})
     _previous: State | None = None
-    _reported: bool = False
+    _reported: set[str] = field(default_factory=set)  # gears a report has covered since the start or a reset
     _joined: float | None = None  # s, the stamp of the first state the monitor saw
 
     def command_release(self, time: float, gear_ids: list[str]) -> None:
@@ -309,40 +309,45 @@ class ExtensionJudge:
                     gear.gear_id, limits, start, None, now, 0.0, track.peak_angular_velocity, track.peak_pressure
                 )
 
+    def _pending(self) -> dict[str, _Track]:
+        """The released (or unobserved) gears no report has covered yet: the extension in progress. Gears released
+        after a report (a partial release completed later, with no reset) make an extension of their own."""
+        return {g: t for g, t in self._tracks.items() if (t.started or t.unobserved) and g not in self._reported}
+
     def _due(self, now: float) -> Report | None:
-        if self._reported:
-            return None
-        unobserved = [g for g, t in self._tracks.items() if t.unobserved]
-        started = [t for t in self._tracks.values() if t.started]
+        pending = self._pending()
+        unobserved = [g for g, t in pending.items() if t.unobserved]
         if unobserved:
-            self._reported = True
+            self._reported |= set(pending)
             reason = f"joined after the release of {', '.join(unobserved)}, whose state does not say when it was"
-            return Report(self._verdicts(), now, Outcome.NOT_JUDGED, reason, unobserved)
-        if started and all(t.verdict is not None for t in started):
-            self._reported = True
-            releases = [t.release_time for t in started if t.release_time is not None]
+            return Report(self._verdicts(pending), now, Outcome.NOT_JUDGED, reason, unobserved)
+        if pending and all(t.verdict is not None for t in pending.values()):
+            self._reported |= set(pending)
+            releases = [t.release_time for t in pending.values() if t.release_time is not None]
             note = ""
             if self._joined is not None and releases and min(releases) < self._joined:
                 note = (
                     f"monitor joined at {self._joined:.3f} s, {self._joined - min(releases):.3f} s after the release: "
                     "judged from the sim's own release time, peaks and lock"
                 )
-            return Report(self._verdicts(), now, note=note)
+            return Report(self._verdicts(pending), now, note=note)
         return None
 
-    def _verdicts(self) -> list[GearVerdict]:
-        return [t.verdict for t in self._tracks.values() if t.verdict is not None]
+    @staticmethod
+    def _verdicts(tracks: dict[str, _Track]) -> list[GearVerdict]:
+        return [t.verdict for t in tracks.values() if t.verdict is not None]
 
     def _interrupted(self, at: float, reason: str) -> Report | None:
         """The report of an extension in progress that ``reason`` ends, or None when none was in progress."""
-        if self._reported or not any(t.started for t in self._tracks.values()):
+        pending = {g: t for g, t in self._pending().items() if t.started}
+        if not pending:
             return None
-        unjudged = [g for g, t in self._tracks.items() if t.started and t.verdict is None]
-        return Report(self._verdicts(), at, Outcome.INTERRUPTED, reason, unjudged)
+        unjudged = [g for g, t in pending.items() if t.verdict is None]
+        return Report(self._verdicts(pending), at, Outcome.INTERRUPTED, reason, unjudged)
 
     def _start_over(self) -> None:
         self._tracks = {g: _Track() for g in GEAR_IDS}
-        self._reported = False
+        self._reported = set()
 
 
 @dataclass

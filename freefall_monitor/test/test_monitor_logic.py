@@ -146,3 +146,39 @@ def test_the_watchdog_tells_a_waiting_sim_from_a_dead_one():
     assert "no /freefall/state" in dog.problem(3.2)  # ticking but no state reaches the monitor
     dog.heartbeat(3.3, Activity.FAILED, "SolverError: boom")
     assert "SolverError: boom" in dog.problem(3.4)
+
+
+def staggered(releases: dict[str, float], lock_after: float, until: float) -> list:
+    """States of gears released at their own times (sim-stamped), each locking ``lock_after`` s later."""
+    states, t = [], 1.0
+    while t <= until + 1e-9:
+        gears = []
+        for g in GEAR_IDS:
+            released = releases.get(g)
+            if released is None or t <= released:
+                gears.append(gear(g, Phase.UPLOCKED, None))
+            elif t < released + lock_after:
+                gears.append(gear(g, Phase.IN_TRANSIT, released))
+            else:
+                gears.append(gear(g, Phase.DOWNLOCKED, released, lock_after))
+        states.append(state(t, gears))
+        t = round(t + TICK, 9)
+    return states
+
+
+@pytest.mark.parametrize(("mains_at", "covered"), [(3.0, [set(GEAR_IDS)]), (12.0, [{"nose_gear"}, set(GEAR_IDS[1:])])])
+def test_gears_released_after_a_report_make_an_extension_of_their_own(mains_at, covered):
+    # the nose is released alone and locks at 8.5 s; the mains follow before (one extension) or after its report
+    releases = {"nose_gear": 1.5, "left_main_gear": mains_at, "right_main_gear": mains_at}
+    reports, _ = run(Monitor(), staggered(releases, 7.0, mains_at + 9.0))
+    assert [{v.gear_id for v in r.verdicts} for r in reports] == covered
+    assert all(r.outcome is Outcome.JUDGED and r.passed for r in reports)
+
+
+def test_a_reset_interrupts_the_gears_released_after_a_report():
+    releases = {"nose_gear": 1.5, "left_main_gear": 12.0, "right_main_gear": 12.0}
+    before = staggered(releases, 7.0, 14.0)
+    after = [state(14.0 + k * TICK, [gear(g, Phase.UPLOCKED, None) for g in GEAR_IDS], resets=1) for k in range(1, 50)]
+    reports, _ = run(Monitor(), before + after)
+    assert [r.outcome for r in reports] == [Outcome.JUDGED, Outcome.INTERRUPTED]
+    assert set(reports[1].failed_gear_ids) == set(GEAR_IDS[1:]) and "reset" in reports[1].summary
