@@ -12,9 +12,10 @@ from types import SimpleNamespace
 import psutil
 import pytest
 
+from freefall_common.gears import GEAR_IDS
 from freefall_monitor.monitor import Monitor
 from freefall_rig.rig import Rig
-from freefall_rig.runner import judge_expectations, run_scenario, settle_time
+from freefall_rig.runner import ScenarioResult, judge_expectations, run_scenario, settle_time
 from freefall_rig.scenario import ScenarioError, load_scenario, parse_scenario
 
 ROOT = Path(os.environ["FREEFALL_ROOT"])
@@ -35,6 +36,7 @@ REQUIRED = {
     "clogged-restrictor",
     "reset-and-second-extension",
     "uplock-jam-cleared-by-reset",
+    "partial-release-then-the-rest",
 }
 
 
@@ -141,6 +143,53 @@ def test_every_extension_is_judged_not_only_the_last(tmp_path):
     assert text.returncode == 1
     assert "extension 1 of 2: " + result.reports[0].summary in text.stdout
     assert "extension 2 of 2: " + result.reports[1].summary in text.stdout
+
+
+def synthetic_report(at: float, *gear_ids: str) -> SimpleNamespace:
+    """An ExtensionReport that passed every one of ``gear_ids``, stamped ``at`` (s)."""
+    stamp = SimpleNamespace(sec=int(at), nanosec=0)
+    events = [
+        SimpleNamespace(
+            gear_id=g,
+            lock_time=stamp,
+            extension_time=6.9,
+            kinetic_energy_at_lock=30.0,
+            peak_angular_velocity=0.4,
+            peak_pressure=2e6,
+            time_ok=True,
+            energy_ok=True,
+            detail="locked",
+        )
+        for g in gear_ids
+    ]
+    return SimpleNamespace(
+        header=SimpleNamespace(stamp=stamp), events=events, failed_gear_ids=[], passed=True, summary="PASS"
+    )
+
+
+@pytest.mark.unit
+def test_a_released_gear_no_report_judged_fails_the_run_and_so_does_one_judged_twice():
+    timeline = [{"at": 0.5, "release": ["nose_gear"]}, {"at": 10, "release": ["left_main_gear", "right_main_gear"]}]
+    scenario = parse_scenario({"timeline": timeline}, "t", "t")
+    result = ScenarioResult(scenario, "fast", Path("bag"), reports=[synthetic_report(8, "nose_gear")])
+    assert judge_expectations(scenario, result, scenario.extensions) == [
+        f"{g}: released, but no extension report judged it" for g in ("left_main_gear", "right_main_gear")
+    ]
+    result.reports.append(synthetic_report(19, "left_main_gear", "right_main_gear"))
+    assert judge_expectations(scenario, result, scenario.extensions) == []
+    result.reports.append(synthetic_report(20, "nose_gear"))
+    assert judge_expectations(scenario, result, scenario.extensions) == [
+        "nose_gear: in 2 extension reports, where one was due"
+    ]
+    # after a reset, only the reports stamped after it count for the gears released after it
+    again = parse_scenario(
+        {"timeline": [*timeline[:1], {"at": 9, "reset": True}, {"at": 10, "release": "all"}]}, "t", "t"
+    )
+    result = ScenarioResult(again, "fast", Path("bag"), reports=[synthetic_report(8, "nose_gear")], reset_stamps=[9.5])
+    assert judge_expectations(again, result, again.extensions) == [
+        "expected at least 2 extension report(s), got 1",
+        *(f"{g}: released (after reset 1), but no extension report judged it" for g in sorted(GEAR_IDS)),
+    ]
 
 
 def rig_processes(marker: str) -> list[psutil.Process]:

@@ -2,9 +2,11 @@
 
 from __future__ import annotations
 
+import math
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import Any
 
 from freefall_common import names
 from freefall_common.gears import DEFAULT_LIMITS, GEAR_IDS
@@ -28,6 +30,7 @@ class ScenarioResult:
     mode: str
     bag: Path
     reports: list = field(default_factory=list)  # ExtensionReport messages, in order
+    reset_stamps: list[float] = field(default_factory=list)  # s: reports stamped later come after that reset
     indication_messages: list[str] = field(default_factory=list)
     late_commands: int = 0  # commands the sim received after their time
     failures: list[str] = field(default_factory=list)
@@ -126,6 +129,7 @@ def run_scenario(
                 rig.resume()
                 _advance(rig, start + event.at)
                 rig.reset()
+                result.reset_stamps.append(rig.sim_time)
                 # The events after a reset are sent only now: if the sim already runs close to the next one's
                 # time, the rest of the timeline moves later, keeping its spacing.
                 held = rig.hold()
@@ -137,7 +141,15 @@ def run_scenario(
         last = max(e.at for e in scenario.timeline)
         horizon = start + last + max(limits["max_extension_time"]) + REPORT_MARGIN
         expected = scenario.extensions
-        while len(rig.client.reports) < expected and rig.sim_time < horizon:
+        released = scenario.released[-1]
+
+        def waiting() -> bool:  # for a report, or for one on a gear released since the last reset
+            reports = list(rig.client.reports)
+            after = result.reset_stamps[-1] if result.reset_stamps else -math.inf
+            judged = {g for r in reports if stamp_seconds(r.header.stamp) > after for g in covered(r)}
+            return len(reports) < expected or not released <= judged
+
+        while waiting() and rig.sim_time < horizon:
             _advance(rig, min(rig.sim_time + 0.5, horizon))
         stamps = [stamp_seconds(report.header.stamp) for report in rig.client.reports]
         settled = settle_time(stamps, rig.sim_time, expected)
@@ -183,6 +195,11 @@ def _advance(rig: Rig, t: float) -> None:
         rig.wait_sim_time(t, timeout=max(30.0, 3 * (t - rig.sim_time)))
 
 
+def covered(report: Any) -> set[str]:
+    """The gears an ExtensionReport speaks for: judged, failed, or named as not judged."""
+    return {e.gear_id for e in report.events} | set(report.failed_gear_ids)
+
+
 def judge_expectations(scenario: Scenario, result: ScenarioResult, expected_reports: int) -> list[str]:
     """The expectations that the run did not meet, in words."""
     failures = []
@@ -191,9 +208,14 @@ def judge_expectations(scenario: Scenario, result: ScenarioResult, expected_repo
             f"{result.late_commands} command(s) reached the sim after their time and took effect late "
             "(the machine was too busy for this mode's speed): the run is not the scenario; rerun it"
         )
-    wanted = scenario.expect_reports if scenario.expect_reports is not None else expected_reports
-    if len(result.reports) != wanted:
-        failures.append(f"expected {wanted} extension report(s), got {len(result.reports)}")
+    exact = scenario.expect_reports
+    if exact is None and scenario.expect_extensions:
+        exact = len(scenario.expect_extensions)
+    if exact is not None and len(result.reports) != exact:
+        failures.append(f"expected {exact} extension report(s), got {len(result.reports)}")
+    elif exact is None and len(result.reports) < expected_reports:
+        failures.append(f"expected at least {expected_reports} extension report(s), got {len(result.reports)}")
+    failures += _coverage_failures(scenario, result)
     for index in range(len(result.reports)):
         which = f"extension {index + 1} of {len(result.reports)}: " if len(result.reports) > 1 else ""
         failures += [which + failure for failure in _report_failures(scenario.expectation(index), result, index)]
@@ -203,6 +225,28 @@ def judge_expectations(scenario: Scenario, result: ScenarioResult, expected_repo
     for text in scenario.must_not_show:
         if text in result.indication_messages:
             failures.append(f"indication {text!r} shown")
+    return failures
+
+
+def _coverage_failures(scenario: Scenario, result: ScenarioResult) -> list[str]:
+    """Every gear the timeline released, in exactly one report from the start or reset before its release to the
+    next reset (a gear no report judged would leave the run's verdict silent on it)."""
+    failures = []
+    bounds = [-math.inf, *result.reset_stamps, math.inf]
+    segments = scenario.released
+    for index, released in enumerate(segments):
+        low, high = bounds[index], bounds[index + 1]
+        counts = {g: 0 for g in released}
+        for report in result.reports:
+            if low < stamp_seconds(report.header.stamp) <= high:
+                for gear_id in covered(report) & released:
+                    counts[gear_id] += 1
+        where = f" (after reset {index})" if index else ""
+        for gear_id, count in sorted(counts.items()):
+            if count == 0:
+                failures.append(f"{gear_id}: released{where}, but no extension report judged it")
+            elif count > 1:
+                failures.append(f"{gear_id}: in {count} extension reports{where}, where one was due")
     return failures
 
 

@@ -16,7 +16,8 @@ Schema (YAML; times in s, SI units, radians; every key optional except ``timelin
       - {at: 25.0, reset: true}
     expect:                               # all optional
       passed: true                        # the monitor's verdict (default true: a FAIL fails the run)
-      reports: 1                          # how many extension reports the run produces
+      reports: 1                          # how many extension reports the run produces (default: at least one
+                                          # per release after the start or a reset, every released gear in one)
       gears:
         nose_gear: {locked: true, time: [6.0, 7.5], energy: [5, 80]}
       extensions:                         # one entry per extension report, in order; each entry's
@@ -116,8 +117,20 @@ class Scenario:
     must_not_show: list[str] = field(default_factory=list)
 
     @property
+    def released(self) -> list[set[str]]:
+        """The gears the timeline releases from the start to the first reset, from there to the next, and so on."""
+        segments: list[set[str]] = [set()]
+        for event in sorted(self.timeline, key=lambda e: e.at):
+            if event.kind == "reset":
+                segments.append(set())
+            elif event.kind == "release":
+                segments[-1] |= set(event.gear_ids or GEAR_IDS)
+        return segments
+
+    @property
     def extensions(self) -> int:
-        """Extension reports the timeline leads to: one per release that follows the start or a reset."""
+        """Extension reports the timeline leads to at least: one per release that follows the start or a reset
+        (gears released after the report of the ones before them make one more)."""
         count, armed = 0, True
         for event in sorted(self.timeline, key=lambda e: e.at):
             if event.kind == "reset":
