@@ -126,14 +126,17 @@ def test_every_extension_is_judged_not_only_the_last(tmp_path):
     assert len(failures) == 1 and failures[0].startswith("extension 1 of 2: expected the monitor to say PASS")
     assert "GEAR NOT DOWN" in result.indication_messages
 
+    plots = tmp_path / "plots"
     replayed = subprocess.run(
-        [sys.executable, "-m", "freefall_cli", "replay", str(bag), "--json"],
+        [sys.executable, "-m", "freefall_cli", "replay", str(bag), "--json", "--plot", str(plots)],
         capture_output=True,
         text=True,
         timeout=120,
     )
     replay = json.loads(replayed.stdout)
     assert replayed.returncode == 1 and replay["passed"] is False
+    # each extension drawn on its own, the failed first one too
+    assert {str(plots / f"extension_{k}" / "summary.png") for k in (1, 2)} <= set(replay["plots"])
     assert [e["passed"] for e in replay["extension_reports"]] == [False, True]
     assert [e["summary"] for e in replay["extension_reports"]] == [r.summary for r in result.reports]
     assert replay["extension_reports"][0]["failed_gear_ids"] == ["nose_gear"]

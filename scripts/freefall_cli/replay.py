@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import math
 import sys
 from pathlib import Path
 from typing import TYPE_CHECKING
@@ -154,13 +155,29 @@ def replay_document(bag: Path) -> tuple[dict, Replay]:
 
 
 def plot_recording(result: Replay, out_dir: Path, title_suffix: str = "") -> list[Path]:
-    """The replay plots of a recording's last extension, time from its first release, with the recorded limits,
-    and its summary figure (``summary.png``: angle, energy, pressure and the verdict table)."""
-    from freefall_cli.plots import VerdictRow, limits_text, plot_series, plot_summary
+    """The replay plots of every extension of a recording (see :func:`plot_extension`): into ``out_dir`` for a
+    single extension, into ``out_dir/extension_K`` for each of several."""
+    count = len(result.reports)
+    if count == 1:
+        return plot_extension(result, 0, out_dir, title_suffix)
+    plots = []
+    for index in range(count):
+        suffix = f"{title_suffix} - extension {index + 1} of {count}"
+        plots += plot_extension(result, index, out_dir / f"extension_{index + 1}", suffix)
+    return plots
 
-    report = result.reports[-1]
+
+def plot_extension(result: Replay, index: int, out_dir: Path, title_suffix: str = "") -> list[Path]:
+    """The replay plots of extension ``index`` of a recording, time from its first release (the states from the
+    report before it to just after its own), with the recorded limits, and its summary figure (``summary.png``:
+    angle, energy, pressure and the verdict table)."""
+    from freefall_cli.plots import MARGIN, VerdictRow, limits_text, plot_series, plot_summary
+
+    report = result.reports[index]
     origin = min(v.release_time for v in report.verdicts)
-    series = dict(result.series)
+    begin = result.reports[index - 1].time if index > 0 else -math.inf
+    kept = [i for i, t in enumerate(result.series["time"]) if begin < t <= report.time + MARGIN]
+    series = {key: [values[i] for i in kept] for key, values in result.series.items()}
     series["time"] = [t - origin for t in series["time"]]
     limits = result.limits
     locks = {v.gear_id: v.lock_time - origin for v in report.verdicts if v.lock_time is not None}

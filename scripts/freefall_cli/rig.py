@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import os
 import shutil
 import sys
 import tempfile
@@ -134,4 +135,4 @@ def _print(document: dict) -> None:
         print("expectations: all met")
     print(f"bag: {document['bag']}")
     if document.get("plots"):
-        print(f"plots: {Path(document['plots'][0]).parent}")
+        print(f"plots: {os.path.commonpath(document['plots'])}")
