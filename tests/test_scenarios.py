@@ -6,6 +6,7 @@ import signal
 import subprocess
 import sys
 import time
+from argparse import Namespace
 from pathlib import Path
 from types import SimpleNamespace
 
@@ -20,6 +21,7 @@ from freefall_rig.scenario import ScenarioError, load_scenario, parse_scenario
 
 ROOT = Path(os.environ["FREEFALL_ROOT"])
 LIBRARY = sorted((ROOT / "scenarios").glob("*.yaml"))
+JUDGED_AT_LENGTH = "uplock_jam_cleared_by_reset"  # run (and its expectations checked) by its own test below
 REQUIRED = {
     "nominal",
     "roll-left",
@@ -44,7 +46,7 @@ def test_the_library_holds_every_required_scenario():
     assert {load_scenario(p).name for p in LIBRARY} >= REQUIRED
 
 
-@pytest.mark.parametrize("path", LIBRARY, ids=[p.stem for p in LIBRARY])
+@pytest.mark.parametrize("path", [p for p in LIBRARY if p.stem != JUDGED_AT_LENGTH], ids=lambda p: p.stem)
 def test_library_scenario_meets_its_expectations_in_fast_mode(path, tmp_path):
     # The nodes in this process (a rig option of its own): what a scenario expects is the model's and the
     # monitor's to meet, and a node process started per scenario cost twice the CPU of its run (imports, the
@@ -107,10 +109,10 @@ def test_scenario_report_equals_replay_of_its_bag(tmp_path):
             assert document["gears"][gear_id][key] == gear[key], (gear_id, key)
 
 
-def test_every_extension_is_judged_not_only_the_last(tmp_path):
+def test_every_extension_is_judged_not_only_the_last(tmp_path, capsys):
     # A jammed nose uplock fails the first extension; a reset clears it and the second passes. Judged on the
     # last report alone, the run (and its replay) said PASS.
-    path = ROOT / "scenarios" / "uplock_jam_cleared_by_reset.yaml"
+    path = ROOT / "scenarios" / f"{JUDGED_AT_LENGTH}.yaml"
     bag = tmp_path / "bag"
     result = run_scenario(load_scenario(path), mode="fast", bag=bag, in_process=True)
     assert result.ok, "\n".join(result.failures)
@@ -126,26 +128,22 @@ def test_every_extension_is_judged_not_only_the_last(tmp_path):
     assert len(failures) == 1 and failures[0].startswith("extension 1 of 2: expected the monitor to say PASS")
     assert "GEAR NOT DOWN" in result.indication_messages
 
+    from freefall_cli.replay import run_replay  # in this process: the replay's imports are loaded already
+
     plots = tmp_path / "plots"
-    replayed = subprocess.run(
-        [sys.executable, "-m", "freefall_cli", "replay", str(bag), "--json", "--plot", str(plots)],
-        capture_output=True,
-        text=True,
-        timeout=120,
-    )
-    replay = json.loads(replayed.stdout)
-    assert replayed.returncode == 1 and replay["passed"] is False
+    capsys.readouterr()
+    assert run_replay(Namespace(bag=str(bag), json=True, plot=str(plots))) == 1
+    replay = json.loads(capsys.readouterr().out)
+    assert replay["passed"] is False
     # each extension drawn on its own, the failed first one too
     assert {str(plots / f"extension_{k}" / "summary.png") for k in (1, 2)} <= set(replay["plots"])
     assert [e["passed"] for e in replay["extension_reports"]] == [False, True]
     assert [e["summary"] for e in replay["extension_reports"]] == [r.summary for r in result.reports]
     assert replay["extension_reports"][0]["failed_gear_ids"] == ["nose_gear"]
-    text = subprocess.run(
-        [sys.executable, "-m", "freefall_cli", "replay", str(bag)], capture_output=True, text=True, timeout=120
-    )
-    assert text.returncode == 1
-    assert "extension 1 of 2: " + result.reports[0].summary in text.stdout
-    assert "extension 2 of 2: " + result.reports[1].summary in text.stdout
+    assert run_replay(Namespace(bag=str(bag), json=False, plot=None)) == 1
+    text = capsys.readouterr().out
+    assert "extension 1 of 2: " + result.reports[0].summary in text
+    assert "extension 2 of 2: " + result.reports[1].summary in text
 
 
 def synthetic_report(at: float, *gear_ids: str) -> SimpleNamespace:
