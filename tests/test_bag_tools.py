@@ -133,7 +133,10 @@ def test_play_loops_until_stopped_and_starts_where_asked(recording):
     bag, _ = recording
     states = [t for _, t, _ in read_messages(bag, {names.RIG_STATE})]
     # --start: only what was recorded from that time on
-    result = freefall("bag", "play", str(bag), "--rate", "50", "--start", "5", "--topics", names.RIG_STATE)
+    # (no subscriber here: a short wait for one, where the default 5 s cost the suite 10 s over both plays)
+    result = freefall(
+        "bag", "play", str(bag), "--rate", "50", "--start", "5", "--topics", names.RIG_STATE, "--wait", "0.5"
+    )
     assert result.returncode == 0, result.stderr
     played = re.search(r"played (\d+) messages", result.stdout)
     assert int(played[1]) == sum(1 for t in states if t - states[0] >= 5e9)
@@ -151,12 +154,14 @@ def test_play_loops_until_stopped_and_starts_where_asked(recording):
             "--loop",
             "--topics",
             names.RIG_STATE,
+            "--wait",
+            "0.5",
         ],
         stdout=subprocess.PIPE,
         text=True,
     )
     assert process.stdout is not None
-    for line in process.stdout:  # no subscriber: the whole discovery wait, then it plays (however busy the machine)
+    for line in process.stdout:  # no subscriber: the whole wait, then it plays (however busy the machine)
         if "playing anyway" in line:
             break
     time.sleep(1.5)  # passes of ~0.1 s
