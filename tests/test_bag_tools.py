@@ -222,3 +222,41 @@ def test_replay_of_a_recording_damaged_where_its_extension_ended_says_so(recordi
     assert document["damaged"] and document["damage"] and not document["report"]["passed"]
     assert document["report"]["summary"].startswith("DAMAGED RECORDING")
     assert "no completed extension" in document["report"]["summary"]
+
+
+def test_replay_of_a_recording_whose_own_report_is_missing_is_not_a_pass(recording, tmp_path):
+    from rosbags.rosbag2 import Reader, StoragePlugin, Writer
+
+    from freefall_cli.replay import replay_document
+
+    bag, report = recording
+    whole, _ = replay_document(bag)
+    assert whole["agrees_with_recording"] and whole["passed"]
+    assert whole["recorded_reports"] == [
+        {"passed": report.passed, "failed_gear_ids": list(report.failed_gear_ids), "summary": report.summary}
+    ]
+    # the same recording without the live monitor's report: the states still give the PASS, the rig's verdict
+    # is not in it to agree with
+    copy = tmp_path / "no_report"
+    with Reader(bag) as reader, Writer(copy, version=9, storage_plugin=StoragePlugin.MCAP) as writer:
+        kept = {
+            c.id: writer.add_connection(
+                c.topic,
+                c.msgtype,
+                msgdef=c.msgdef.data,
+                rihs01=c.digest,
+                offered_qos_profiles=c.ext.offered_qos_profiles,
+            )
+            for c in reader.connections
+            if c.topic != "/" + names.REPORT
+        }
+        for connection, stamp, data in reader.messages():
+            if connection.id in kept:
+                writer.write(kept[connection.id], stamp, data)
+    document, _ = replay_document(copy)
+    assert document["report"]["passed"] and not document["damaged"]
+    assert document["recorded_reports"] == [] and not document["agrees_with_recording"]
+    assert not document["passed"]
+    result = freefall("replay", str(copy))
+    assert result.returncode == 1
+    assert "NOT REPRODUCED: the recording's own monitor reported 0 extension(s) (nothing)" in result.stdout

@@ -88,9 +88,10 @@ def _readable(error: Exception, bag: Path) -> CliError:
 
 def replay_document(bag: Path) -> tuple[dict, Replay]:
     """The replay's JSON document and the Replay itself. ``report`` and ``gears`` are the last extension's,
-    ``extension_reports`` every extension's in order, and ``passed`` says whether every one passed. A verdict over a
-    damaged or cut recording says so (``passed`` and each ``passed`` are then false, and ``damage`` lists what could
-    not be read)."""
+    ``extension_reports`` every extension's in order, ``recorded_reports`` what the live monitor reported, and
+    ``passed`` says whether every extension passed and the recording's reports are these
+    (``agrees_with_recording``). A verdict over a damaged or cut recording says so (``passed`` and each
+    ``passed`` are then false, and ``damage`` lists what could not be read)."""
     from rosbags.rosbag2 import ReaderError
 
     from freefall_monitor.reading import RecordingError
@@ -101,6 +102,10 @@ def replay_document(bag: Path) -> tuple[dict, Replay]:
     except (RecordingError, ReaderError, OSError) as err:
         raise _readable(err, bag) from None
     damaged = bool(result.damage or result.incomplete)
+    recorded = [
+        {"passed": r.passed, "failed_gear_ids": list(r.failed_gear_ids), "summary": r.summary}
+        for r in result.recorded_reports
+    ]
     lost = "; ".join(d.describe() for d in result.damage) or "files not closed: " + ", ".join(result.incomplete)
     if not result.reports:
         if not damaged:
@@ -118,6 +123,8 @@ def replay_document(bag: Path) -> tuple[dict, Replay]:
             "indication_messages": result.indication_messages,
             "extensions": 0,
             "recorded_report": None,
+            "recorded_reports": recorded,
+            "agrees_with_recording": not recorded,
             "states": result.states,
         }, result
     head = f"DAMAGED RECORDING ({lost}): the verdict covers only what could be read - " if damaged else ""
@@ -132,8 +139,11 @@ def replay_document(bag: Path) -> tuple[dict, Replay]:
         for report in result.reports
     ]
     last = extensions[-1]
+    # the live monitor's reports in the recording, against the ones recomputed from its states: a difference (a
+    # report lost, or a monitor that judged otherwise) leaves the rig's verdict unreproduced, and so not a PASS
+    agrees = [(r["passed"], r["summary"]) for r in recorded] == [(r.passed, r.summary) for r in result.reports]
     document = {
-        "passed": all(extension["passed"] for extension in extensions),
+        "passed": agrees and all(extension["passed"] for extension in extensions),
         "gears": last["gears"],
         "report": {key: value for key, value in last.items() if key != "gears"},
         "extension_reports": extensions,
@@ -142,13 +152,9 @@ def replay_document(bag: Path) -> tuple[dict, Replay]:
         "incomplete_files": result.incomplete,
         "indication_messages": result.indication_messages,
         "extensions": len(result.reports),
-        "recorded_report": None
-        if not result.recorded_reports
-        else {
-            "passed": result.recorded_reports[-1].passed,
-            "failed_gear_ids": list(result.recorded_reports[-1].failed_gear_ids),
-            "summary": result.recorded_reports[-1].summary,
-        },
+        "recorded_report": recorded[-1] if recorded else None,
+        "recorded_reports": recorded,
+        "agrees_with_recording": agrees,
         "states": result.states,
     }
     return document, result
@@ -204,7 +210,8 @@ def plot_extension(result: Replay, index: int, out_dir: Path, title_suffix: str 
 
 
 def run_replay(args: argparse.Namespace) -> int:
-    """Print the recomputed verdicts; 0 if every extension passed over an undamaged recording, 1 if not."""
+    """Print the recomputed verdicts; 0 if every extension passed over an undamaged recording whose own reports
+    they reproduce, 1 if not."""
     bag = _existing(args.bag)
     document, result = replay_document(bag)
     if args.plot and result.reports:
@@ -221,6 +228,12 @@ def run_replay(args: argparse.Namespace) -> int:
             print(which + extension["summary"])
             for gear_id, gear in extension["gears"].items():
                 print(f"  {gear_id:<16} {gear['detail']}")
+        if not document["agrees_with_recording"]:
+            said = ", ".join("PASS" if r["passed"] else "FAIL" for r in document["recorded_reports"]) or "nothing"
+            print(
+                f"NOT REPRODUCED: the recording's own monitor reported {len(document['recorded_reports'])} "
+                f"extension(s) ({said}), not these (--json: recorded_reports)"
+            )
         if document["indication_messages"]:
             print(f"indication messages seen: {', '.join(document['indication_messages'])}")
         for path in document.get("plots", []):
