@@ -9,6 +9,7 @@ import sys
 import time
 
 import pytest
+from doctables import documented
 
 from freefall_common import names
 from freefall_common.gears import GEAR_IDS
@@ -222,6 +223,7 @@ def test_replay_of_a_recording_damaged_where_its_extension_ended_says_so(recordi
     assert document["damaged"] and document["damage"] and not document["report"]["passed"]
     assert document["report"]["summary"].startswith("DAMAGED RECORDING")
     assert "no completed extension" in document["report"]["summary"]
+    assert set(document) | {"plots"} == {key for (key,) in documented("freefall replay --json", 1)}
 
 
 def test_replay_of_a_recording_whose_own_report_is_missing_is_not_a_pass(recording, tmp_path):
@@ -231,6 +233,7 @@ def test_replay_of_a_recording_whose_own_report_is_missing_is_not_a_pass(recordi
 
     bag, report = recording
     whole, _ = replay_document(bag)
+    assert set(whole) | {"plots"} == {key for (key,) in documented("freefall replay --json", 1)}  # as documented
     assert whole["agrees_with_recording"] and whole["passed"]
     assert whole["recorded_reports"] == [
         {"passed": report.passed, "failed_gear_ids": list(report.failed_gear_ids), "summary": report.summary}

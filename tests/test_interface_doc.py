@@ -7,6 +7,7 @@ import re
 from pathlib import Path
 
 import pytest
+from doctables import DOC, documented
 from rclpy.parameter import Parameter
 from rclpy.qos import DurabilityPolicy, ReliabilityPolicy
 
@@ -14,7 +15,6 @@ from freefall_common import names
 from freefall_sim.model import load_nominal
 
 ROOT = Path(os.environ["FREEFALL_ROOT"])
-DOC = ROOT / "docs" / "interface.md"
 INTERFACES = ROOT / "freefall_interfaces"
 NONE = "—"  # an empty cell
 FLOATS = ("float32", "float64")
@@ -25,27 +25,6 @@ INFRASTRUCTURE_PARAMETERS = ("use_sim_time", "start_type_description_service")
 MSG_LINE = re.compile(
     r"^(?P<type>\S+)\s+(?P<name>\w+)(?:=(?P<constant>\S+)|\s+(?P<default>[^#\s]+))?\s*(?:#\s*(?P<comment>.*))?$"
 )
-
-
-def doc_tables() -> dict[str, list[list[str]]]:
-    """The rows (cells, backticks removed) of the table under each ``### heading`` of the document."""
-    tables: dict[str, list[list[str]]] = {}
-    heading = None
-    for line in DOC.read_text().splitlines():
-        if line.startswith("### "):
-            heading = line[4:].strip()
-            tables[heading] = []
-        elif line.startswith("## "):
-            heading = None  # a new section: its tables belong to no ### heading above
-        elif heading and line.startswith("|") and not re.fullmatch(r"\|[\s:|-]+\|", line):
-            tables[heading].append([cell.strip().replace("`", "") for cell in line.strip().strip("|").split("|")])
-    return {heading: rows[1:] for heading, rows in tables.items()}  # without the header row
-
-
-def documented(heading: str, columns: int) -> list[tuple[str, ...]]:
-    tables = doc_tables()
-    assert heading in tables, f"docs/interface.md has no section '### {heading}'"
-    return [tuple(row[:columns]) for row in tables[heading]]
 
 
 # ----- what the nodes create ----------------------------------------------------------------------

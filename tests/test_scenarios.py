@@ -12,6 +12,7 @@ from types import SimpleNamespace
 
 import psutil
 import pytest
+from doctables import documented
 
 from freefall_common.gears import GEAR_IDS
 from freefall_monitor.monitor import Monitor
@@ -134,6 +135,7 @@ def test_every_extension_is_judged_not_only_the_last(tmp_path, capsys):
     capsys.readouterr()
     assert run_replay(Namespace(bag=str(bag), json=True, plot=str(plots))) == 1
     replay = json.loads(capsys.readouterr().out)
+    assert set(replay) == {key for (key,) in documented("freefall replay --json", 1)}  # every key, as documented
     assert replay["passed"] is False
     # each extension drawn on its own, the failed first one too
     assert {str(plots / f"extension_{k}" / "summary.png") for k in (1, 2)} <= set(replay["plots"])
@@ -178,6 +180,7 @@ def test_a_released_gear_no_report_judged_fails_the_run_and_so_does_one_judged_t
     ]
     result.reports.append(synthetic_report(19, "left_main_gear", "right_main_gear"))
     assert judge_expectations(scenario, result, scenario.extensions) == []
+    assert set(result.document()) | {"plots"} == {key for (key,) in documented("freefall rig --json", 1)}
     result.reports.append(synthetic_report(20, "nose_gear"))
     assert judge_expectations(scenario, result, scenario.extensions) == [
         "nose_gear: in 2 extension reports, where one was due"
