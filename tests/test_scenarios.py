@@ -15,6 +15,7 @@ import pytest
 from doctables import documented
 
 from freefall_common.gears import GEAR_IDS
+from freefall_common.outcomes import Outcome
 from freefall_monitor.monitor import Monitor
 from freefall_rig.rig import Rig
 from freefall_rig.runner import ScenarioResult, judge_expectations, run_scenario, settle_time
@@ -148,6 +149,18 @@ def test_every_extension_is_judged_not_only_the_last(tmp_path, capsys):
     assert "extension 2 of 2: " + result.reports[1].summary in text
 
 
+def test_a_reset_mid_extension_in_fast_mode_interrupts_it_at_its_time(tmp_path):
+    # A fast sim runs up to fast_max_lead (10 s) ahead of the monitor: a reset asked for once the monitor had
+    # seen 3 s came after the whole extension, which then passed, where the scenario interrupts it.
+    timeline = [{"at": 0.5, "release": "all"}, {"at": 3.0, "reset": True}, {"at": 4.0, "release": "all"}]
+    expect = {"extensions": [{"passed": False}, {"passed": True}]}
+    scenario = parse_scenario({"timeline": timeline, "expect": expect}, "t", "t")
+    result = run_scenario(scenario, mode="fast", bag=tmp_path / "bag", in_process=True)
+    assert result.ok, "\n".join(result.failures)  # (a reset more than two ticks late counts as a late command)
+    assert [Outcome(r.outcome) for r in result.reports] == [Outcome.INTERRUPTED, Outcome.JUDGED]
+    assert "reset" in result.reports[0].summary and set(result.reports[0].failed_gear_ids) == set(GEAR_IDS)
+
+
 def synthetic_report(at: float, *gear_ids: str) -> SimpleNamespace:
     """An ExtensionReport that passed every one of ``gear_ids``, stamped ``at`` (s)."""
     stamp = SimpleNamespace(sec=int(at), nanosec=0)
@@ -166,7 +179,7 @@ def synthetic_report(at: float, *gear_ids: str) -> SimpleNamespace:
         for g in gear_ids
     ]
     return SimpleNamespace(
-        header=SimpleNamespace(stamp=stamp), events=events, failed_gear_ids=[], passed=True, summary="PASS"
+        header=SimpleNamespace(stamp=stamp), events=events, failed_gear_ids=[], passed=True, summary="PASS", outcome=0
     )
 
 

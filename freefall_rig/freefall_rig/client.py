@@ -415,11 +415,14 @@ class RigClient:
         self.wait_delivered()
         return self.call(Trigger, names.service_of(names.SIM_NODE, names.RESET), Trigger.Request())
 
-    def hold(self, held: bool) -> object:
-        """Call the sim's hold service (true: stop ticking, false: tick again); returns the Hold response."""
+    def hold(self, held: bool, until: float = 0.0) -> object:
+        """Call the sim's hold service (true: stop ticking, or with ``until`` (s) once the sim reaches that time;
+        false: tick again); returns the Hold response."""
+        from freefall_common.ros import time_msg
         from freefall_interfaces.srv import Hold
 
-        return self.call(Hold, names.service_of(names.SIM_NODE, names.HOLD), Hold.Request(hold=held))
+        request = Hold.Request(hold=held, until=time_msg(until))
+        return self.call(Hold, names.service_of(names.SIM_NODE, names.HOLD), request)
 
     def step(self, ticks: int) -> object:
         """Call the sim's step service (lockstep mode), once the commands published before it are in the sim's

@@ -304,6 +304,18 @@ class Rig:
             raise RigError(f"hold failed: {response.message}")
         return stamp_seconds(response.sim_time)
 
+    def hold_at(self, t: float) -> None:
+        """Fast and realtime: have the sim hold once it reaches sim time ``t`` (s), wherever its monitor is (a
+        fast sim runs up to fast_max_lead ahead of it); it goes on ticking until then (once resumed, if held)."""
+        response = self.client.hold(True, until=t)
+        if not response.success:
+            raise RigError(f"hold at {t:.3f} s failed: {response.message}")
+
+    def wait_held_at(self, t: float) -> None:
+        """After :meth:`hold_at`: return once the sim holds at ``t`` (its state of that tick received)."""
+        # held at the first tick at or after t (stamps are whole ticks; 1 us for their rounding)
+        self._wait(lambda: self.sim_time >= t - 1e-6, f"the sim held at {t:.3f} s")
+
     def resume(self) -> None:
         """End a :meth:`hold`, once every command sent meanwhile has reached the sim."""
         if self.mode != names.FAST:

@@ -11,6 +11,7 @@ from typing import Any
 from freefall_common import names
 from freefall_common.gears import DEFAULT_LIMITS, GEAR_IDS
 from freefall_common.limits import LIMIT_NAMES
+from freefall_common.outcomes import Outcome
 from freefall_common.stamps import nanoseconds
 from freefall_common.summary import gear_result, gear_verdict
 from freefall_rig.client import stamp_seconds
@@ -65,7 +66,12 @@ class ScenarioResult:
         extension's in order."""
         every = [
             {
-                "report": {"passed": r.passed, "summary": r.summary, "failed_gear_ids": list(r.failed_gear_ids)},
+                "report": {
+                    "passed": r.passed,
+                    "summary": r.summary,
+                    "failed_gear_ids": list(r.failed_gear_ids),
+                    "outcome": Outcome(r.outcome).name,
+                },
                 "gears": self.gears(index),
             }
             for index, r in enumerate(self.reports)
@@ -126,10 +132,18 @@ def run_scenario(
         events = sorted(scenario.timeline, key=lambda e: e.at)
         for index, event in enumerate(events):
             if event.kind == "reset":
-                rig.resume()
-                _advance(rig, start + event.at)
+                # fast mode: held where the reset is due (the sim runs up to fast_max_lead ahead of the monitor,
+                # and a reset asked for once the monitor was there came seconds late), reset there, still held
+                if rig.mode == names.FAST:
+                    rig.hold_at(start + event.at)
+                    rig.resume()
+                    rig.wait_held_at(start + event.at)
+                else:
+                    _advance(rig, start + event.at)
                 rig.reset()
-                result.reset_stamps.append(rig.sim_time)
+                result.reset_stamps.append(rig.sim_time)  # fast (held) and lockstep: the reset's own tick
+                if rig.mode != names.REALTIME and rig.sim_time > start + event.at + 2 * TICK + 1e-6:
+                    result.late_commands += 1
                 # The events after a reset are sent only now: if the sim already runs close to the next one's
                 # time, the rest of the timeline moves later, keeping its spacing.
                 held = rig.hold()

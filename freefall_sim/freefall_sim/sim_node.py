@@ -179,6 +179,7 @@ class SimNode(Node):
         self._reset_done = threading.Event()
         self._rebase = False  # set when real_time_factor changes: the realtime schedule restarts
         self._held = threading.Event()  # set by /freefall_sim/hold: no tick until it is cleared
+        self._hold_at: float | None = None  # s: a hold asked for at this sim time (Hold with until)
         self._pace = MonitorPace(paced_lead(self.fast_max_lead, self.rate, TICK_HISTORY_DEPTH), MONITOR_PATIENCE)
         self._paced = 0.0  # s of wall time fast mode waited for the monitor
         self._activity = Activity.TICKING
@@ -348,7 +349,7 @@ class SimNode(Node):
         if recovered:
             self.get_logger().info(f"reset after the stepping stopped ({recovered}): stepping again")
             self._start_stepping()
-        if self.mode == names.LOCKSTEP:
+        if self.mode == names.LOCKSTEP or self._held.is_set():  # held: the one tick of the reset, still held
             self._guarded_tick()
         elif not self._reset_done.wait(timeout=5.0):
             response.success, response.message = False, "reset queued but no tick ran within 5 s"
@@ -360,10 +361,17 @@ class SimNode(Node):
     def _on_hold(self, request: Hold.Request, response: Hold.Response) -> Hold.Response:
         """Hold (``data`` true) or resume the ticking; a scripted run sends its stamped commands while held, so
         none can arrive after its time however fast the sim runs. Lockstep ticks only on steps anyway."""
+        until = seconds(request.until)
+        if request.hold and until > 0.0:
+            with self._lock:
+                self._hold_at, now = until, self.core.time
+            response.success, response.sim_time = True, time_msg(now)
+            response.message = f"holding once at sim time {until:.3f} s (now {now:.3f} s)"
+            return response
         if request.hold:
             self._held.set()
         else:
-            self._held.clear()
+            self._held.clear()  # (a hold due at a later sim time stays due)
         with self._lock:  # a tick in progress ends before the answer
             now = self.core.time
         response.success, response.sim_time = True, time_msg(now)
@@ -573,6 +581,9 @@ class SimNode(Node):
         the time before this tick, and commands stamped for that time must still find the sim there)."""
         began = time.perf_counter()
         with self._lock:
+            if self._hold_at is not None and self._now() >= self._hold_at - 1e-9:
+                self._hold_at = None  # the sim time a hold was asked for: held from here
+                self._held.set()
             if unless_held and self._held.is_set():
                 return
             now = self._now()

@@ -117,6 +117,8 @@ def _print(document: dict) -> None:
     for number, extension in enumerate(extensions, 1):
         which = f"extension {number} of {len(extensions)}: " if len(extensions) > 1 else ""
         print(f"{which}monitor verdict: {'PASS' if extension['report']['passed'] else 'FAIL'}")
+        if extension["report"]["outcome"] != "JUDGED":
+            print(f"  {extension['report']['summary']}")  # interrupted, or not judged: why
         print(f"{'gear':<16} {'locked':>6} {'time (s)':>9} {'KE lock (J)':>12}  verdict")
         for gear_id, gear in extension["gears"].items():
             time = f"{gear['extension_time']:.3f}" if gear["locked"] else "-"
