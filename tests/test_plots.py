@@ -66,6 +66,8 @@ def test_the_time_axis_covers_the_extension_not_the_idle_time_around_it(run, fig
     low, high = figures[0].axes[0].get_xlim()
     assert low == pytest.approx(-0.4) and high == pytest.approx(max(locks.values()) + 0.4)
     assert time_window([0.0, 5.0], {}) == (0.0, 5.0)  # nothing locked: the data's end
+    assert time_window([0.0, 5.0], {"nose_gear": 3.0, "left_main_gear": None}) == (0.0, 5.0)  # one did not lock
+    assert time_window([0.0, 5.0], {"nose_gear": 3.0}) == (0.0, 3.4)
 
 
 def test_summary_has_the_papers_figures_and_the_verdict_table(run, figures, tmp_path):

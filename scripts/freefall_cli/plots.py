@@ -63,13 +63,14 @@ def limits_text(limits: Any) -> str:
     return f"<= {limits.max_extension_time:g} s, [{limits.lock_energy_min:g}, {limits.lock_energy_max:g}] J"
 
 
-def time_window(time: Sequence[float], lock_times: Mapping[str, float] | None) -> tuple[float, float]:
+def time_window(time: Sequence[float], lock_times: Mapping[str, float | None] | None) -> tuple[float, float]:
     """The x range of an extension: from just before the release (t = 0) to just after the last lock (or the
-    end of the data when a gear did not lock)."""
+    end of the data when a gear did not lock: its lock time None, or nothing locked)."""
     start = max(min(time), -MARGIN) if time else 0.0
     end = max(time) if time else 1.0
-    if lock_times:
-        end = min(end, max(lock_times.values()) + MARGIN)
+    locks = list((lock_times or {}).values())
+    if locks and None not in locks:
+        end = min(end, max(t for t in locks if t is not None) + MARGIN)
     return start, max(end, start + 1e-3)
 
 
@@ -87,10 +88,12 @@ def _draw(ax: Any, series: Mapping[str, Sequence[float]], quantity: str, scale: 
 def _decorate(
     ax: Any,
     window: tuple[float, float],
-    lock_times: Mapping[str, float] | None,
+    lock_times: Mapping[str, float | None] | None,
     limits: Mapping[str, tuple[float, float]] | None = None,
 ) -> None:
     for gear_id, t_lock in (lock_times or {}).items():
+        if t_lock is None:
+            continue  # released, not locked
         ax.axvline(
             t_lock,
             color=look(gear_id)["color"],
@@ -121,7 +124,7 @@ def plot_series(
     out_dir: Path,
     *,
     energy_limits: Mapping[str, tuple[float, float]] | None = None,
-    lock_times: Mapping[str, float] | None = None,
+    lock_times: Mapping[str, float | None] | None = None,
     title_suffix: str = "",
 ) -> list[Path]:
     """Draw every figure of :data:`FIGURES` into ``out_dir``; returns the files written.
@@ -159,7 +162,7 @@ def plot_summary(
     *,
     verdict: str,
     energy_limits: Mapping[str, tuple[float, float]] | None = None,
-    lock_times: Mapping[str, float] | None = None,
+    lock_times: Mapping[str, float | None] | None = None,
     title: str = "Emergency extension",
 ) -> Path:
     """One figure of a run: angle (Fig. 6), kinetic energy (Fig. 7) and retract-chamber pressure side by side,

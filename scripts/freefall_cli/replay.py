@@ -176,17 +176,21 @@ def plot_recording(result: Replay, out_dir: Path, title_suffix: str = "") -> lis
 def plot_extension(result: Replay, index: int, out_dir: Path, title_suffix: str = "") -> list[Path]:
     """The replay plots of extension ``index`` of a recording, time from its first release (the states from the
     report before it to just after its own), with the recorded limits, and its summary figure (``summary.png``:
-    angle, energy, pressure and the verdict table)."""
+    angle, energy, pressure and the verdict table); none for an extension that no gear finished."""
     from freefall_cli.plots import MARGIN, VerdictRow, limits_text, plot_series, plot_summary
 
     report = result.reports[index]
+    if not report.verdicts:
+        return []  # interrupted (or not judged) before any gear was done: no release time to count from
     origin = min(v.release_time for v in report.verdicts)
     begin = result.reports[index - 1].time if index > 0 else -math.inf
     kept = [i for i, t in enumerate(result.series["time"]) if begin < t <= report.time + MARGIN]
     series = {key: [values[i] for i in kept] for key, values in result.series.items()}
     series["time"] = [t - origin for t in series["time"]]
     limits = result.limits
-    locks = {v.gear_id: v.lock_time - origin for v in report.verdicts if v.lock_time is not None}
+    # s since the release; None for a gear that timed out or was not judged (the plots then run to the report)
+    locks: dict[str, float | None] = {g: None for g in report.unjudged}
+    locks |= {v.gear_id: None if v.lock_time is None else v.lock_time - origin for v in report.verdicts}
     bands = {g: (lim.lock_energy_min, lim.lock_energy_max) for g, lim in limits.items()}
     plots = plot_series(series, out_dir, title_suffix=title_suffix, lock_times=locks, energy_limits=bands)
     rows = [

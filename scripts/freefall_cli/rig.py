@@ -119,7 +119,8 @@ def _print(document: dict) -> None:
         print(f"{which}monitor verdict: {'PASS' if extension['report']['passed'] else 'FAIL'}")
         if extension["report"]["outcome"] != "JUDGED":
             print(f"  {extension['report']['summary']}")  # interrupted, or not judged: why
-        print(f"{'gear':<16} {'locked':>6} {'time (s)':>9} {'KE lock (J)':>12}  verdict")
+        if extension["gears"]:
+            print(f"{'gear':<16} {'locked':>6} {'time (s)':>9} {'KE lock (J)':>12}  verdict")
         for gear_id, gear in extension["gears"].items():
             time = f"{gear['extension_time']:.3f}" if gear["locked"] else "-"
             energy = f"{gear['kinetic_energy_at_lock']:.2f}" if gear["locked"] else "-"

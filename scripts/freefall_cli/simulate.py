@@ -246,7 +246,7 @@ def _plot(result: ExtensionResult, plot_dir: Path, gear_ids: tuple[str, ...]) ->
     from freefall_common.gears import DEFAULT_LIMITS
     from freefall_monitor.checks import judge_gear
 
-    locks = {g: r.extension_time for g, r in result.gears.items() if r.locked and r.extension_time is not None}
+    locks = {g: r.extension_time if r.locked else None for g, r in result.gears.items() if g in gear_ids}
     bands = {g: (DEFAULT_LIMITS[g].lock_energy_min, DEFAULT_LIMITS[g].lock_energy_max) for g in gear_ids}
     plots = plot_series(result.series, plot_dir, lock_times=locks, energy_limits=bands)
     rows = []
