@@ -161,9 +161,9 @@ def test_a_reset_mid_extension_in_fast_mode_interrupts_it_at_its_time(tmp_path):
     assert "reset" in result.reports[0].summary and set(result.reports[0].failed_gear_ids) == set(GEAR_IDS)
     from freefall_cli.replay import plot_recording, replay_document
 
-    _, replayed = replay_document(tmp_path / "bag")  # an extension no gear finished has nothing to draw
+    _, replayed = replay_document(tmp_path / "bag")  # the interrupted one too, though no gear finished in it
     plots = plot_recording(replayed, tmp_path / "plots")
-    assert plots and {p.parent.name for p in plots} == {"extension_2"}
+    assert {p.parent.name for p in plots} == {"extension_1", "extension_2"}
 
 
 def synthetic_report(at: float, *gear_ids: str) -> SimpleNamespace:

@@ -104,6 +104,7 @@ class Report:
     reason: str = ""  # why it was not judged (INTERRUPTED, NOT_JUDGED)
     unjudged: list[str] = field(default_factory=list)  # released gears without a verdict
     note: str = ""  # e.g. that the monitor joined after the release
+    release_time: float | None = None  # s, the extension's first release (None: not known, e.g. joined late)
 
     @property
     def failed_gear_ids(self) -> list[str]:
@@ -191,6 +192,13 @@ def judge_gear(
         energy_ok,
         ", ".join(words),
     )
+
+
+def _first_release(tracks: dict[str, _Track]) -> float | None:
+    """The first release time (s) of these gears, from the sim's stamp or the release command seen."""
+    times = [t.release_time if t.release_time is not None else t.commanded_at for t in tracks.values()]
+    known = [t for t in times if t is not None]
+    return min(known) if known else None
 
 
 @dataclass
@@ -320,7 +328,14 @@ class ExtensionJudge:
         if unobserved:
             self._reported |= set(pending)
             reason = f"joined after the release of {', '.join(unobserved)}, whose state does not say when it was"
-            return Report(self._verdicts(pending), now, Outcome.NOT_JUDGED, reason, unobserved)
+            return Report(
+                self._verdicts(pending),
+                now,
+                Outcome.NOT_JUDGED,
+                reason,
+                unobserved,
+                release_time=_first_release(pending),
+            )
         if pending and all(t.verdict is not None for t in pending.values()):
             self._reported |= set(pending)
             releases = [t.release_time for t in pending.values() if t.release_time is not None]
@@ -330,7 +345,7 @@ class ExtensionJudge:
                     f"monitor joined at {self._joined:.3f} s, {self._joined - min(releases):.3f} s after the release: "
                     "judged from the sim's own release time, peaks and lock"
                 )
-            return Report(self._verdicts(pending), now, note=note)
+            return Report(self._verdicts(pending), now, note=note, release_time=_first_release(pending))
         return None
 
     @staticmethod
@@ -343,7 +358,9 @@ class ExtensionJudge:
         if not pending:
             return None
         unjudged = [g for g, t in pending.items() if t.verdict is None]
-        return Report(self._verdicts(pending), at, Outcome.INTERRUPTED, reason, unjudged)
+        return Report(
+            self._verdicts(pending), at, Outcome.INTERRUPTED, reason, unjudged, release_time=_first_release(pending)
+        )
 
     def _start_over(self) -> None:
         self._tracks = {g: _Track() for g in GEAR_IDS}

@@ -176,13 +176,14 @@ def plot_recording(result: Replay, out_dir: Path, title_suffix: str = "") -> lis
 def plot_extension(result: Replay, index: int, out_dir: Path, title_suffix: str = "") -> list[Path]:
     """The replay plots of extension ``index`` of a recording, time from its first release (the states from the
     report before it to just after its own), with the recorded limits, and its summary figure (``summary.png``:
-    angle, energy, pressure and the verdict table); none for an extension that no gear finished."""
+    angle, energy, pressure and the verdict table); none for an extension whose release the recording misses."""
     from freefall_cli.plots import MARGIN, VerdictRow, limits_text, plot_series, plot_summary
+    from freefall_common.outcomes import Outcome
 
     report = result.reports[index]
-    if not report.verdicts:
-        return []  # interrupted (or not judged) before any gear was done: no release time to count from
-    origin = min(v.release_time for v in report.verdicts)
+    if report.release_time is None:
+        return []  # not judged (the monitor joined late): no release time to count from
+    origin = report.release_time
     begin = result.reports[index - 1].time if index > 0 else -math.inf
     kept = [i for i, t in enumerate(result.series["time"]) if begin < t <= report.time + MARGIN]
     series = {key: [values[i] for i in kept] for key, values in result.series.items()}
@@ -204,8 +205,14 @@ def plot_extension(result: Replay, index: int, out_dir: Path, title_suffix: str 
         )
         for v in report.verdicts
     ]
+    rows += [VerdictRow(g, False, None, None, limits_text(limits[g]), None) for g in report.unjudged]  # "-"
     damaged = bool(result.damage or result.incomplete)
-    verdict = ("PASS" if report.passed else "FAIL") + (" (damaged recording)" if damaged else "")
+    if report.outcome is Outcome.JUDGED:
+        verdict = "PASS" if report.passed else "FAIL"
+    else:
+        verdict = report.outcome.name.replace("_", " ")  # INTERRUPTED, NOT JUDGED
+    if damaged:
+        verdict += " (damaged recording)"
     title = "Emergency extension" + title_suffix
     plots.append(
         plot_summary(series, out_dir, rows, verdict=verdict, energy_limits=bands, lock_times=locks, title=title)
