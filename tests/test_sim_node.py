@@ -270,6 +270,29 @@ def test_a_fast_sim_holds_at_the_time_its_hold_answered(start_sim):
         time.sleep(0.02)
 
 
+def test_a_fast_sim_holds_at_the_sim_time_asked_and_a_reset_while_held_takes_its_one_tick(start_sim):
+    """Hold with ``until``: the sim ticks on up to that time and holds there (a scenario's reset is made there:
+    a fast sim runs ahead of its monitor); a reset while held is applied in one tick, and the sim stays held."""
+    _, client = start_sim("fast")
+    now = stamp_seconds(client.hold(True).sim_time)
+    until = now + 2.005  # between two ticks: held at the first at or after it
+    assert client.hold(True, until=until).success
+    client.hold(False)
+    held = client.wait_for_latest(lambda s: stamp_seconds(s.header.stamp) >= until - 1e-6, 20, "the sim at until")
+    held_at = stamp_seconds(held.header.stamp)
+    assert held_at == pytest.approx(now + 2.01, abs=1e-6)
+    time.sleep(0.3)  # a ticking fast sim would be seconds further
+    assert stamp_seconds(client.latest().header.stamp) == held_at
+    resets = held.reset_count
+    assert client.reset().success
+    reset = client.wait_for_latest(lambda s: s.reset_count == resets + 1, 10, "the reset's tick")
+    assert stamp_seconds(reset.header.stamp) == pytest.approx(held_at + TICK, abs=1e-6)
+    time.sleep(0.3)
+    assert client.latest().header.stamp == reset.header.stamp  # still held
+    client.hold(False)
+    client.wait_for_latest(lambda s: stamp_seconds(s.header.stamp) > held_at + 1.0, 20, "ticking again")
+
+
 @pytest.mark.parametrize("roll", [0.08, -0.08])
 def test_roll_before_release_separates_the_main_gears_mirrored(start_sim, roll):
     # lockstep: the stream is what the test steps (12 s, every state kept); a fast sim with no monitor to pace it
