@@ -312,9 +312,11 @@ class Rig:
             raise RigError(f"hold at {t:.3f} s failed: {response.message}")
 
     def wait_held_at(self, t: float) -> None:
-        """After :meth:`hold_at`: return once the sim holds at ``t`` (its state of that tick received)."""
+        """After :meth:`hold_at`: return once the sim holds at ``t`` (its state of that tick received); RigError
+        after 3 s of wall time per s of sim time still to go (at least 30 s)."""
         # held at the first tick at or after t (stamps are whole ticks; 1 us for their rounding)
-        self._wait(lambda: self.sim_time >= t - 1e-6, f"the sim held at {t:.3f} s")
+        timeout = max(30.0, 3 * (t - self.sim_time))
+        self._wait(lambda: self.sim_time >= t - 1e-6, f"the sim held at {t:.3f} s", timeout)
 
     def resume(self) -> None:
         """End a :meth:`hold`, once every command sent meanwhile has reached the sim."""
