@@ -324,6 +324,8 @@ class ExtensionJudge:
 
     def _due(self, now: float) -> Report | None:
         pending = self._pending()
+        if not pending:
+            return None
         unobserved = [g for g, t in pending.items() if t.unobserved]
         if unobserved:
             self._reported |= set(pending)
@@ -336,7 +338,7 @@ class ExtensionJudge:
                 unobserved,
                 release_time=_first_release(pending),
             )
-        if pending and all(t.verdict is not None for t in pending.values()):
+        if all(t.verdict is not None for t in pending.values()):
             self._reported |= set(pending)
             releases = [t.release_time for t in pending.values() if t.release_time is not None]
             note = ""

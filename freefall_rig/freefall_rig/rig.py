@@ -305,8 +305,9 @@ class Rig:
         return stamp_seconds(response.sim_time)
 
     def hold_at(self, t: float) -> None:
-        """Fast and realtime: have the sim hold once it reaches sim time ``t`` (s), wherever its monitor is (a
-        fast sim runs up to fast_max_lead ahead of it); it goes on ticking until then (once resumed, if held)."""
+        """Fast mode (whose hold :meth:`resume` ends): have the sim hold once it reaches sim time ``t`` (s),
+        wherever its monitor is (it runs up to fast_max_lead ahead of it); it ticks on until then (once resumed,
+        if held)."""
         response = self.client.hold(True, until=t)
         if not response.success:
             raise RigError(f"hold at {t:.3f} s failed: {response.message}")

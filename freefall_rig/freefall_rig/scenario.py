@@ -131,13 +131,7 @@ class Scenario:
     def extensions(self) -> int:
         """Extension reports the timeline leads to at least: one per release that follows the start or a reset
         (gears released after the report of the ones before them make one more)."""
-        count, armed = 0, True
-        for event in sorted(self.timeline, key=lambda e: e.at):
-            if event.kind == "reset":
-                armed = True
-            elif event.kind == "release" and armed:
-                count, armed = count + 1, False
-        return count
+        return sum(1 for gears in self.released if gears)
 
     def expectation(self, index: int) -> ExtensionExpectation:
         """What the report of extension ``index`` (0-based) must say."""

@@ -359,8 +359,9 @@ class SimNode(Node):
         return response
 
     def _on_hold(self, request: Hold.Request, response: Hold.Response) -> Hold.Response:
-        """Hold (``data`` true) or resume the ticking; a scripted run sends its stamped commands while held, so
-        none can arrive after its time however fast the sim runs. Lockstep ticks only on steps anyway."""
+        """Hold (``hold`` true: now, or once the sim reaches ``until``) or resume the ticking; a scripted run sends
+        its stamped commands while held, so none can arrive after its time however fast the sim runs. Lockstep
+        ticks only on steps anyway."""
         until = seconds(request.until)
         if request.hold and until > 0.0:
             with self._lock:
@@ -581,12 +582,12 @@ class SimNode(Node):
         the time before this tick, and commands stamped for that time must still find the sim there)."""
         began = time.perf_counter()
         with self._lock:
-            if self._hold_at is not None and self._now() >= self._hold_at - 1e-9:
+            now = self._now()
+            if self._hold_at is not None and now >= self._hold_at - 1e-9:
                 self._hold_at = None  # the sim time a hold was asked for: held from here
                 self._held.set()
             if unless_held and self._held.is_set():
                 return
-            now = self._now()
             while self._scheduled and self._scheduled[0][0] <= now + 1e-12:
                 self.core.submit(self._scheduled.pop(0)[2])
             result = self.core.tick()

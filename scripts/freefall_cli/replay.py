@@ -122,7 +122,7 @@ def replay_document(bag: Path) -> tuple[dict, Replay]:
             "incomplete_files": result.incomplete,
             "indication_messages": result.indication_messages,
             "extensions": 0,
-            "recorded_report": None,
+            "recorded_report": recorded[-1] if recorded else None,
             "recorded_reports": recorded,
             "agrees_with_recording": not recorded,
             "states": result.states,
