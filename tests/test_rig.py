@@ -101,9 +101,15 @@ def test_two_rigs_in_their_own_namespaces_share_a_domain_and_stay_apart(rig_fact
     with lease_domain() as lease:  # the nodes in this process: four node processes cost more than the test's run
         a = rig_factory("fast", namespace="/rig_a", domain=lease.domain_id, in_process=True)
         b = rig_factory("fast", namespace="/rig_b", domain=lease.domain_id, in_process=True)
-        topics = {name for name, _ in a.client.node.get_topic_names_and_types()}
-        assert {"/rig_a/freefall/state", "/rig_b/freefall/state", "/rig_a/clock"} <= topics
-        assert "/freefall/state" not in topics
+        wanted = {"/rig_a/freefall/state", "/rig_b/freefall/state", "/rig_a/clock"}
+
+        def topics() -> set[str]:
+            return {name for name, _ in a.client.node.get_topic_names_and_types()}
+
+        # a's client discovers b's nodes on its own time (b's start waited for its own client only): seen once
+        # without /rig_b/freefall/state when it looked at once
+        a.client.wait_for(lambda: wanted <= topics(), 10.0, f"{', '.join(sorted(wanted))} in a's graph")
+        assert "/freefall/state" not in topics()
         a.release()
         report = a.wait_report()
         assert report.passed, report.summary
