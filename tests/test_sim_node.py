@@ -293,6 +293,40 @@ def test_a_fast_sim_holds_at_the_sim_time_asked_and_a_reset_while_held_takes_its
     client.wait_for_latest(lambda s: stamp_seconds(s.header.stamp) > held_at + 1.0, 20, "ticking again")
 
 
+def test_a_reset_on_seeing_the_state_of_the_hold_finds_the_sim_held(in_process, ros_domain):
+    """The sim held only at the start of the tick after the one that reached ``until``: a reset asked for on
+    seeing that tick's state, before the stepping thread got there (a busy machine), waited for a tick that the
+    hold then never made ("no tick ran within 5 s"). Here the thread dawdles after each tick from ``until`` on."""
+    from rclpy.parameter import Parameter
+
+    from freefall_sim.sim_node import SimNode
+
+    handle = in_process(lambda context: SimNode(context=context, parameter_overrides=[Parameter("mode", value="fast")]))
+    node = handle.node
+    client = RigClient(ros_domain)
+    try:
+        client.wait_for_sim(timeout=20)
+        now = stamp_seconds(client.hold(True).sim_time)
+        until = now + 0.5
+        publish_due = node._publish_due
+
+        def dawdling() -> None:  # between two ticks of the stepping thread
+            if node.core.time >= until - 1e-9:
+                time.sleep(0.5)
+            publish_due()
+
+        node._publish_due = dawdling
+        assert client.hold(True, until=until).success
+        client.hold(False)
+        held = client.wait_for_latest(lambda s: stamp_seconds(s.header.stamp) >= until - 1e-6, 20, "the state at until")
+        response = client.reset()
+        assert response.success, response.message
+        reset = client.wait_for_latest(lambda s: s.reset_count == held.reset_count + 1, 10, "the reset's tick")
+        assert stamp_seconds(reset.header.stamp) == pytest.approx(stamp_seconds(held.header.stamp) + TICK, abs=1e-6)
+    finally:
+        client.close()
+
+
 @pytest.mark.parametrize("roll", [0.08, -0.08])
 def test_roll_before_release_separates_the_main_gears_mirrored(start_sim, roll):
     # lockstep: the stream is what the test steps (12 s, every state kept); a fast sim with no monitor to pace it

@@ -583,9 +583,7 @@ class SimNode(Node):
         began = time.perf_counter()
         with self._lock:
             now = self._now()
-            if self._hold_at is not None and now >= self._hold_at - 1e-9:
-                self._hold_at = None  # the sim time a hold was asked for: held from here
-                self._held.set()
+            self._hold_if_due(now)  # a hold asked for at a time already past
             if unless_held and self._held.is_set():
                 return
             while self._scheduled and self._scheduled[0][0] <= now + 1e-12:
@@ -598,6 +596,9 @@ class SimNode(Node):
                     for gear_id in command.gear_ids:
                         self._release_stamps.setdefault(gear_id, self._tick_stamp)
             self._tick_stamp = self._stamp()
+            # held from this tick on if it reached the hold's time, before its state is out: a reset asked for on
+            # seeing that state finds the sim held (held at the next tick's start, the reset waited for a tick)
+            self._hold_if_due(seconds(self._tick_stamp))
             outputs = self.core.outputs()
             if any(isinstance(c, Reset) for c in result.applied):
                 self._reset_done.set()
@@ -609,6 +610,12 @@ class SimNode(Node):
                 f"{lock.gear_id} down-locked {lock.extension_time:.3f} s after release, "
                 f"{lock.kinetic_energy_at_lock:.2f} J"
             )
+
+    def _hold_if_due(self, now: float) -> None:
+        """Hold from here if a hold was asked for at ``now`` (s, stamp time) or before (Hold with ``until``)."""
+        if self._hold_at is not None and now >= self._hold_at - 1e-9:
+            self._hold_at = None
+            self._held.set()
 
     def _stamp(self) -> Time:
         if self.mode == names.REALTIME:
