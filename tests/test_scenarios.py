@@ -166,6 +166,26 @@ def test_a_reset_mid_extension_in_fast_mode_interrupts_it_at_its_time(tmp_path):
     assert {p.parent.name for p in plots} == {"extension_1", "extension_2"}
 
 
+def test_a_reset_made_late_fails_the_run_whatever_the_sim_counted(tmp_path, monkeypatch):
+    # The runner counted a reset more than two ticks late, then replaced its count with the sim's own (which
+    # counts the stamped commands only): the run passed.
+    real_reset = Rig.reset
+
+    def late_reset(rig: Rig) -> None:
+        due = rig.sim_time  # held there for it
+        rig.resume()
+        rig.client.wait_for(lambda: rig.sim_time >= due + 0.1, 10.0, "the sim ten ticks past the reset's time")
+        rig.hold()
+        real_reset(rig)
+
+    monkeypatch.setattr(Rig, "reset", late_reset)
+    timeline = [{"at": 0.5, "release": "all"}, {"at": 1.5, "reset": True}]
+    scenario = parse_scenario({"timeline": timeline, "expect": {"passed": False}}, "t", "t")
+    result = run_scenario(scenario, mode="fast", bag=tmp_path / "bag", in_process=True)
+    assert result.late_commands == 1
+    assert any("took effect late" in failure for failure in result.failures), result.failures
+
+
 def synthetic_report(at: float, *gear_ids: str) -> SimpleNamespace:
     """An ExtensionReport that passed every one of ``gear_ids``, stamped ``at`` (s)."""
     stamp = SimpleNamespace(sec=int(at), nanosec=0)

@@ -169,7 +169,7 @@ def run_scenario(
         settled = settle_time(stamps, rig.sim_time, expected)
         _advance(rig, settled)  # and the monitor's judgement of it
         if rig.mode != names.LOCKSTEP:  # lockstep waits for the runner: nothing can be late
-            result.late_commands = rig.late_commands(settled - TICK)
+            result.late_commands += rig.late_commands(settled - TICK)  # (a late reset the runner counted stays)
         result.reports = list(rig.client.reports)
         result.indication_messages = rig.indication_messages(until=settled)
     result.failures = judge_expectations(scenario, result, expected)
