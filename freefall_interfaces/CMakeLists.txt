@@ -10,6 +10,7 @@ rosidl_generate_interfaces(${PROJECT_NAME}
   "msg/FlightCondition.msg"
   "msg/ReleaseCommand.msg"
   "msg/FaultCommand.msg"
+  "msg/ResetCommand.msg"
   "msg/GearState.msg"
   "msg/ActuatorHydraulics.msg"
   "msg/HydraulicState.msg"

@@ -23,6 +23,7 @@ MESSAGES = [
     "FlightCondition",
     "ReleaseCommand",
     "FaultCommand",
+    "ResetCommand",
     "GearState",
     "ActuatorHydraulics",
     "HydraulicState",

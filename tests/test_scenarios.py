@@ -166,17 +166,39 @@ def test_a_reset_mid_extension_in_fast_mode_interrupts_it_at_its_time(tmp_path):
     assert {p.parent.name for p in plots} == {"extension_1", "extension_2"}
 
 
+def test_a_reset_in_realtime_mode_comes_at_its_time(tmp_path):
+    # The runner asked for a realtime reset once the monitor had judged its time, which the monitor's
+    # indications (10 Hz of wall time) told it up to 0.1 s later: the reset came 65-105 ms (6-10 ticks) late. It
+    # is now a reset command stamped for its time.
+    from freefall_common import names
+    from freefall_monitor.reading import read_messages
+    from freefall_rig.client import stamp_seconds
+    from freefall_rig.runner import TICK
+
+    timeline = [{"at": 0.5, "release": "all"}, {"at": 1.5, "reset": True}]
+    scenario = parse_scenario({"timeline": timeline, "expect": {"passed": False}}, "t", "t")
+    result = run_scenario(scenario, mode="realtime", bag=tmp_path / "bag")
+    assert result.ok, "\n".join(result.failures)  # (a reset more than two ticks late counts as a late command)
+    [report] = result.reports
+    assert Outcome(report.outcome) is Outcome.INTERRUPTED
+    [reset_at] = result.reset_stamps
+    assert stamp_seconds(report.header.stamp) == pytest.approx(reset_at, abs=1e-6)  # the monitor saw it there
+    [(_, _, release)] = read_messages(result.bag, {names.CMD_RELEASE})
+    late = reset_at - stamp_seconds(release.header.stamp) - 1.0
+    assert 0.0 <= late <= 2 * TICK, f"the reset's tick {late * 1000:.1f} ms after its time"  # the first tick at/after
+
+
 def test_a_reset_made_late_fails_the_run_whatever_the_sim_counted(tmp_path, monkeypatch):
     # The runner counted a reset more than two ticks late, then replaced its count with the sim's own (which
     # counts the stamped commands only): the run passed.
     real_reset = Rig.reset
 
-    def late_reset(rig: Rig) -> None:
+    def late_reset(rig: Rig, at: float | None = None) -> float:
         due = rig.sim_time  # held there for it
         rig.resume()
         rig.client.wait_for(lambda: rig.sim_time >= due + 0.1, 10.0, "the sim ten ticks past the reset's time")
         rig.hold()
-        real_reset(rig)
+        return real_reset(rig, at)
 
     monkeypatch.setattr(Rig, "reset", late_reset)
     timeline = [{"at": 0.5, "release": "all"}, {"at": 1.5, "reset": True}]

@@ -109,6 +109,28 @@ def test_stamped_commands_apply_exactly_at_their_sim_time(start_sim):
     assert gear(moving, "left_main_gear").phase == UPLOCKED
 
 
+def test_a_stamped_reset_applies_at_its_time_and_the_commands_after_it_still_do(start_sim):
+    _, client = start_sim("lockstep")
+    now = stamp_seconds(client.latest().header.stamp)
+    resets = client.latest().reset_count
+    client.fault("nose_gear", FaultCommand.UPLOCK_JAM, at=now + 0.05)
+    client.release(at=now + 0.10)
+    client.reset_command(at=now + 0.50)
+    client.set_flight_condition(roll=0.05, at=now + 0.70)  # after the reset: still applies
+    client.wait_delivered()
+    client.step(100)
+    client.wait_for(lambda: stamp_seconds(client.latest().header.stamp) >= now + 1.0 - 1e-9, 10, "100 ticks")
+    states = client.snapshot()
+    before = [s for s in states if s.reset_count == resets]
+    reset = next(s for s in states if s.reset_count == resets + 1)
+    assert stamp_seconds(reset.header.stamp) == pytest.approx(now + 0.50 + TICK, abs=1e-6)
+    assert gear(before[-1], "left_main_gear").phase == IN_TRANSIT and before[-1].active_faults  # until then
+    assert all(g.phase == UPLOCKED and g.release_time.sec == g.release_time.nanosec == 0 for g in reset.gears)
+    assert not reset.active_faults
+    rolled = next(s for s in states if s.flight_condition.roll != 0.0)
+    assert stamp_seconds(rolled.header.stamp) == pytest.approx(now + 0.70 + TICK, abs=1e-6)
+
+
 def test_fast_mode_runs_far_faster_than_real_time(start_sim):
     _, client = start_sim("fast")
     first = client.latest()
@@ -670,6 +692,14 @@ def test_a_solver_failure_stops_the_stepping_with_an_error_naming_it_and_a_reset
         time.sleep(0.5)  # a window in which a ticking fast sim would go on by seconds of sim time
         assert stamp_seconds(client.latest().header.stamp) <= failed_at + 1e-9, "the stepping stopped"
         assert handle.node.context.ok()  # the node itself stays up
+        client.reset_command()  # no tick would apply it: refused, naming the service that restarts the stepping
+        client.wait_for(
+            lambda: any(
+                "only the service freefall_sim/reset" in s.message for d in client.diagnostics for s in d.status
+            ),
+            10,
+            "the reset command refused",
+        )
         del node.core.simulation._step
         assert client.reset().success
         mark = client.state_count()

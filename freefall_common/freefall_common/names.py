@@ -21,6 +21,7 @@ DIAGNOSTICS = "diagnostics"
 CMD_RELEASE = "freefall/cmd/release"
 CMD_FLIGHT_CONDITION = "freefall/cmd/flight_condition"
 CMD_FAULT = "freefall/cmd/fault"
+CMD_RESET = "freefall/cmd/reset"
 LOCK_EVENTS = "freefall/monitor/lock_events"
 REPORT = "freefall/monitor/report"
 INDICATION = "freefall/indication"
@@ -42,6 +43,7 @@ TOPIC_TYPES: dict[str, str] = {
     CMD_RELEASE: "freefall_interfaces/msg/ReleaseCommand",
     CMD_FLIGHT_CONDITION: "freefall_interfaces/msg/FlightCondition",
     CMD_FAULT: "freefall_interfaces/msg/FaultCommand",
+    CMD_RESET: "freefall_interfaces/msg/ResetCommand",
     LOCK_EVENTS: "freefall_interfaces/msg/LockEvent",
     REPORT: "freefall_interfaces/msg/ExtensionReport",
     INDICATION: "freefall_interfaces/msg/GearIndication",

@@ -55,6 +55,7 @@ from freefall_interfaces.msg import (
     GearIndication,
     LockEvent,
     ReleaseCommand,
+    ResetCommand,
     RigState,
     SimHeartbeat,
 )
@@ -75,6 +76,7 @@ RECORDED_TOPICS = {
     names.CMD_RELEASE: ReleaseCommand,
     names.CMD_FLIGHT_CONDITION: FlightCondition,
     names.CMD_FAULT: FaultCommand,
+    names.CMD_RESET: ResetCommand,
     names.LOCK_EVENTS: LockEvent,
     names.REPORT: ExtensionReport,
     names.INDICATION: GearIndication,

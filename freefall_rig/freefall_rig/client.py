@@ -119,6 +119,7 @@ class RigClient:
             GearIndication,
             LockEvent,
             ReleaseCommand,
+            ResetCommand,
             RigState,
             SimHeartbeat,
         )
@@ -148,6 +149,7 @@ class RigClient:
         self._release = node.create_publisher(ReleaseCommand, names.CMD_RELEASE, 10)
         self._flight = node.create_publisher(FlightCondition, names.CMD_FLIGHT_CONDITION, 10)
         self._fault = node.create_publisher(FaultCommand, names.CMD_FAULT, 10)
+        self._reset = node.create_publisher(ResetCommand, names.CMD_RESET, 10)
         # the low-rate topics: everything a run sends (states: as deep as the sim's writers, see TICK_HISTORY_DEPTH)
         depth = 10_000
         kept = QoSProfile(
@@ -357,12 +359,22 @@ class RigClient:
         self._stamped(msg, at)
         self._send(self._fault, msg)
 
+    def reset_command(self, at: float | None = None) -> None:
+        """Publish a ResetCommand: the reset at sim time ``at`` if given (else at the next tick); :meth:`reset`
+        calls the service instead."""
+        from freefall_interfaces.msg import ResetCommand
+
+        msg = ResetCommand()
+        self._stamped(msg, at)
+        self._send(self._reset, msg)
+
     def publish_raw(self, topic: str, msg: object) -> None:
         """Publish an already built command message on one of the command topics."""
         publisher = {
             names.CMD_RELEASE: self._release,
             names.CMD_FLIGHT_CONDITION: self._flight,
             names.CMD_FAULT: self._fault,
+            names.CMD_RESET: self._reset,
         }[topic]
         self._send(publisher, msg)
 
@@ -372,7 +384,7 @@ class RigClient:
         service requests, so a ``step`` or ``reset`` called next finds them received."""
         from rclpy.duration import Duration
 
-        for publisher in (self._release, self._flight, self._fault):
+        for publisher in (self._release, self._flight, self._fault, self._reset):
             if not publisher.wait_for_all_acked(Duration(seconds=timeout)):
                 raise TimeoutError(f"commands on {publisher.topic_name} not acknowledged within {timeout:g} s")
 

@@ -328,16 +328,34 @@ class Rig:
         if not response.success:
             raise RigError(f"resume failed: {response.message}")
 
-    def reset(self) -> None:
-        """All gears back to up-locked, faults cleared (the sim's reset service). Fast and realtime: returns once
-        the sim's states show it (their ``reset_count``), so that no state of before it is read after it
-        (a lockstep sim shows it at its next step)."""
+    def reset(self, at: float | None = None) -> float:
+        """All gears back to up-locked, faults cleared: at stamp time ``at`` (s; a ResetCommand, as the other
+        commands), or now (the sim's reset service: at its next tick, which a lockstep or held sim takes at once;
+        it also restarts a stepping stopped on an error). Returns once the sim's states show it (their
+        ``reset_count``), so that no state of before it is read after it: the stamp (s) of the first that does,
+        the reset's tick. Lockstep: ``at`` is refused (the steps to it come after the call; step, then reset)."""
+        if at is not None and self.mode == names.LOCKSTEP:
+            raise RigError(
+                "reset(at=...) in lockstep mode: nothing steps to that time while it waits; step, then reset()"
+            )
+        newest = max(0, self.client.state_count() - 1)
         resets_before = self.client.latest().reset_count
-        response = self.client.reset()
-        if not response.success:
-            raise RigError(f"reset failed: {response.message}")
-        if self.mode != names.LOCKSTEP:
-            self._wait(lambda: self.client.latest().reset_count > resets_before, "the reset in the sim's state")
+        timeout = self.start_timeout
+        if at is None:
+            response = self.client.reset()
+            if not response.success:
+                raise RigError(f"reset failed: {response.message}")
+        else:
+            self.client.reset_command(at)
+            timeout = max(timeout, 3 * (at - self.sim_now()))  # 3 s of wall time a sim second, as wait_held_at
+        try:
+            state = self.client.wait_for_state(
+                lambda s: s.reset_count > resets_before, timeout, "the reset in the sim's state", newest
+            )
+        except TimeoutError as err:
+            self._check_alive()
+            raise RigError(str(err)) from None
+        return stamp_seconds(state.header.stamp)
 
     def _first_step(self) -> None:
         """Lockstep: the first tick, once the sim takes it (with wait_for_monitor it refuses until the monitor

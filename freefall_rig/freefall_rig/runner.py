@@ -134,15 +134,18 @@ def run_scenario(
             if event.kind == "reset":
                 # fast mode: held where the reset is due (the sim runs up to fast_max_lead ahead of the monitor,
                 # and a reset asked for once the monitor was there came seconds late), reset there, still held
+                # realtime: a reset command stamped for it, sent now (the reset service, asked for once the
+                # monitor had judged that time, came 65-105 ms late: its indications come at 10 Hz of wall time)
+                due = start + event.at
                 if rig.mode == names.FAST:
-                    rig.hold_at(start + event.at)
+                    rig.hold_at(due)
                     rig.resume()
-                    rig.wait_held_at(start + event.at)
-                else:
-                    _advance(rig, start + event.at)
-                rig.reset()
-                result.reset_stamps.append(rig.sim_time)  # fast (held) and lockstep: the reset's own tick
-                if rig.mode != names.REALTIME and rig.sim_time > start + event.at + 2 * TICK + 1e-6:
+                    rig.wait_held_at(due)
+                elif rig.mode == names.LOCKSTEP:
+                    _advance(rig, due)
+                reset_at = rig.reset(at=due if rig.mode == names.REALTIME else None)  # the reset's tick
+                result.reset_stamps.append(reset_at)
+                if rig.mode != names.REALTIME and reset_at > due + 2 * TICK + 1e-6:  # (the sim counts a late command)
                     result.late_commands += 1
                 # The events after a reset are sent only now: if the sim already runs close to the next one's
                 # time, the rest of the timeline moves later, keeping its spacing.

@@ -18,7 +18,8 @@ solver cannot go on) stops the ticking with an ERROR on ``/diagnostics`` naming 
 starts it again. Commands are validated in
 the subscription callback (a bad one is rejected whole, logged and reported on ``/diagnostics``) and applied at
 the start of the next tick. A command whose header stamp lies in the future (sim time in fast/lockstep, the
-node's clock in realtime) waits for that time: scripted scenarios are then exact in every mode.
+node's clock in realtime) waits for that time: scripted scenarios are then exact in every mode. The reset is
+both: ``/freefall/cmd/reset`` at its stamp, the reset service at the next tick (and it clears what was scheduled).
 """
 
 from __future__ import annotations
@@ -62,7 +63,14 @@ from freefall_common.ros import (
     unknown_parameter,
 )
 from freefall_common.stamps import seconds
-from freefall_interfaces.msg import FaultCommand, GearIndication, ReleaseCommand, RigState, SimHeartbeat
+from freefall_interfaces.msg import (
+    FaultCommand,
+    GearIndication,
+    ReleaseCommand,
+    ResetCommand,
+    RigState,
+    SimHeartbeat,
+)
 from freefall_interfaces.msg import FlightCondition as FlightConditionMsg
 from freefall_interfaces.srv import Hold, Step
 from freefall_sim.messages import (
@@ -206,6 +214,7 @@ class SimNode(Node):
         self.create_subscription(ReleaseCommand, names.CMD_RELEASE, self._on_release, QOS_DEPTH)
         self.create_subscription(FlightConditionMsg, names.CMD_FLIGHT_CONDITION, self._on_flight_condition, QOS_DEPTH)
         self.create_subscription(FaultCommand, names.CMD_FAULT, self._on_fault, QOS_DEPTH)
+        self.create_subscription(ResetCommand, names.CMD_RESET, self._on_reset_command, QOS_DEPTH)
         if self.mode == names.FAST and self.fast_max_lead > 0:
             self.create_subscription(GearIndication, names.INDICATION, self._on_indication, LATCHED_STATE)
         self.create_service(Trigger, names.RESET, self._on_reset)
@@ -327,6 +336,16 @@ class SimNode(Node):
 
     def _on_fault(self, msg: FaultCommand) -> None:
         self._accept("fault", msg.header.stamp, lambda: validate_fault(msg.gear_id, msg.fault, msg.magnitude))
+
+    def _on_reset_command(self, msg: ResetCommand) -> None:
+        self._accept("reset", msg.header.stamp, self._stamped_reset)
+
+    def _stamped_reset(self) -> Reset:
+        """A reset at a time of its own; refused while the stepping is stopped (no tick would apply it)."""
+        if self._failure is not None:
+            service = names.service_of(names.SIM_NODE, names.RESET)
+            raise CommandRejected(f"the stepping stopped ({self._failure}): only the service {service} starts it again")
+        return Reset()
 
     def _on_indication(self, msg: GearIndication) -> None:
         self._pace.heard(seconds(msg.header.stamp), time.monotonic())
