@@ -104,7 +104,9 @@ def test_a_failing_callback_ends_the_node_process_with_its_traceback(node_proces
 
 def test_a_monitor_whose_intake_failed_stops_and_says_why(node_process, ros_domain, tmp_path):
     """The intake's thread fails on the first message; the executor raises it and the process ends (it does not
-    go on with a dead intake, judging nothing)."""
+    go on with a dead intake, judging nothing). Heartbeats keep coming meanwhile: the stopping monitor does not
+    hand what waits in its readers to the handler that failed (it did, which raised again and hid the first
+    failure)."""
     from freefall_common import names
     from freefall_interfaces.msg import SimHeartbeat
 
@@ -117,8 +119,13 @@ def test_a_monitor_whose_intake_failed_stops_and_says_why(node_process, ros_doma
         talker = rclpy.create_node("heartbeat_talker", context=context)
         publisher = talker.create_publisher(SimHeartbeat, names.HEARTBEAT, 10)
         assert wait_for(lambda: publisher.get_subscription_count() > 0 or not proc.is_running(), 30)
-        publisher.publish(SimHeartbeat())
-        assert wait_for(lambda: not proc.is_running(), 30), proc.log_text()
+
+        def stopped() -> bool:
+            for _ in range(20):
+                publisher.publish(SimHeartbeat())
+            return not proc.is_running()
+
+        assert wait_for(stopped, 30, interval=0.002), proc.log_text()
     finally:
         context.try_shutdown()
     assert proc.stop() == 1

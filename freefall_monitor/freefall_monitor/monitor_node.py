@@ -448,10 +448,11 @@ class MonitorNode(Node):
     def destroy_node(self) -> None:
         """Stop the intake, judge and record what it received and had not taken yet (a fast sim, stopped first, is
         up to fast_max_lead ahead: its last ticks wait in the readers), close the bag (quietly: at shutdown the
-        log's publisher may be gone), then the node; the bag is closed whatever the last messages do."""
+        log's publisher may be gone), then the node; the bag is closed whatever the last messages do. An intake
+        whose thread failed is not drained: its handler failed, and it failing again hid why the node stops."""
         self._intake.stop()
         try:
-            if self.context.ok():
+            if self.context.ok() and self._intake.failure is None:
                 self._intake.drain()
         finally:
             recorder, self.recorder = self.recorder, None
