@@ -289,7 +289,8 @@ def test_a_sim_restarted_under_the_monitor_interrupts_its_extension_and_the_next
     client.wait_for(lambda: not sim.is_running(), 10, "the sim gone")
     client.wait_for(lambda: "GEAR DATA STALE" in client.indications[-1].messages, 10, "GEAR DATA STALE")
     mark = len(client.indications)
-    node_process([str(SIM), *ros_args(mode="realtime")], name="sim2")
+    # the new sim at four times real time: its whole extension, judged from its own lock fields, in ~2 s of wall
+    node_process([str(SIM), *ros_args(mode="realtime", real_time_factor=4.0)], name="sim2")
     client.wait_for(lambda: client.reports, 20, "a report on the interrupted extension")
     interrupted = client.reports[-1]
     assert interrupted.outcome == ExtensionReport.INTERRUPTED and not interrupted.passed
@@ -310,10 +311,11 @@ def test_a_sim_restarted_under_the_monitor_interrupts_its_extension_and_the_next
 
 
 def test_a_monitor_restarted_mid_extension_still_judges_it(nodes, node_process, tmp_path):
-    sim, monitor, client, _ = nodes("realtime")
+    # twice real time (stamps are the wall clock): the extension, 8.65 s of sim time, in 4.3 s
+    sim, monitor, client, _ = nodes("realtime", sim_params={"real_time_factor": 2.0})
     released = stamp_seconds(client.latest().header.stamp)
     client.release()
-    client.wait_for_state(lambda s: stamp_seconds(s.header.stamp) > released + 3.0, 20, "3 s of the extension")
+    client.wait_for_state(lambda s: stamp_seconds(s.header.stamp) > released + 1.5, 20, "3 s of the extension")
     monitor.send_signal(signal.SIGKILL)
     client.wait_for(lambda: not monitor.is_running(), 10, "the monitor gone")
     node_process([str(MONITOR), *ros_args(bag_dir=str(tmp_path / "second"))], name="monitor2")
