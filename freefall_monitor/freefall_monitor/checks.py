@@ -257,10 +257,13 @@ class ExtensionJudge:
         """Why a new extension starts with ``state`` (a restarted or reset sim), or ''."""
         before, after = identity(previous), identity(state)
         if before is not None and after is not None:
-            if before[0] != after[0]:
-                return f"freefall_sim restarted at {stamp_of(state):.3f} s (session {before[0][:8]} -> {after[0][:8]})"
+            if before[0] != after[0]:  # the new sim's time is a clock of its own
+                return (
+                    f"freefall_sim restarted at {stamp_of(state):.3f} s (session {before[0][:8]} -> {after[0][:8]})"
+                    + self._since_release(stamp_of(previous), "its last state ")
+                )
             if before[1] != after[1]:
-                return f"the rig was reset at {stamp_of(state):.3f} s"
+                return f"the rig was reset at {stamp_of(state):.3f} s" + self._since_release(stamp_of(state))
             return ""
         # a stream that does not say: a reset shows as every gear back up-locked after a report
         if (
@@ -268,7 +271,7 @@ class ExtensionJudge:
             and all(g.phase == Phase.UPLOCKED for g in state.gears)
             and any(g.phase != Phase.UPLOCKED for g in previous.gears)
         ):
-            return f"the rig was reset at {stamp_of(state):.3f} s"
+            return f"the rig was reset at {stamp_of(state):.3f} s" + self._since_release(stamp_of(state))
         return ""
 
     def _follow(self, track: _Track, gear: State, actuator: State, previous: State | None, now: float) -> None:
@@ -356,13 +359,23 @@ class ExtensionJudge:
 
     def _interrupted(self, at: float, reason: str) -> Report | None:
         """The report of an extension in progress that ``reason`` ends, or None when none was in progress."""
-        pending = {g: t for g, t in self._pending().items() if t.started}
+        pending = self._in_progress()
         if not pending:
             return None
         unjudged = [g for g, t in pending.items() if t.verdict is None]
         return Report(
             self._verdicts(pending), at, Outcome.INTERRUPTED, reason, unjudged, release_time=_first_release(pending)
         )
+
+    def _in_progress(self) -> dict[str, _Track]:
+        """The pending gears released and followed since their release."""
+        return {g: t for g, t in self._pending().items() if t.started}
+
+    def _since_release(self, t: float, what: str = "") -> str:
+        """``", <what>N s after the release"``: how far into the extension in progress ``t`` (s) is, or "" with
+        none (a realtime stamp is the wall clock's: its value alone tells a reader little)."""
+        release = _first_release(self._in_progress())
+        return "" if release is None else f", {what}{t - release:.3f} s after the release"
 
     def _start_over(self) -> None:
         self._tracks = {g: _Track() for g in GEAR_IDS}

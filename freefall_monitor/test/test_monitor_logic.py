@@ -86,6 +86,7 @@ def test_a_sim_restarted_mid_extension_interrupts_it_and_the_next_one_is_judged(
     reports, messages = run(Monitor(), first + second)
     assert [r.outcome for r in reports] == [Outcome.INTERRUPTED, Outcome.JUDGED]
     assert "restarted" in reports[0].summary and not reports[0].passed
+    assert "its last state 2.500 s after the release" in reports[0].summary  # the old sim's clock
     assert set(reports[0].failed_gear_ids) == set(GEAR_IDS)  # not judged, so not passed either
     assert reports[1].passed
     assert GEAR_NOT_DOWN not in messages  # never for gears the new sim reports up-locked and not released
@@ -98,6 +99,7 @@ def test_a_reset_mid_extension_interrupts_it():
     reports, messages = run(monitor, before + after)
     assert [r.outcome for r in reports] == [Outcome.INTERRUPTED]
     assert "reset" in reports[0].summary and GEAR_NOT_DOWN not in messages
+    assert "the rig was reset at 3.010 s, 1.510 s after the release" in reports[0].summary  # its tick, and when
 
 
 def test_a_monitor_that_joins_mid_extension_judges_it_and_says_so():
