@@ -128,6 +128,29 @@ def test_rig_keeps_its_plots_and_logs_in_the_bag_it_was_given(tmp_path):
     assert replayed.returncode == 0 and '"passed": true' in replayed.stdout
 
 
+@pytest.mark.unit
+def test_the_players_stop_signal_comes_through_while_its_thread_holds_the_events_lock():
+    # `bag play --loop` hung on a SIGINT now and then (a test waited 30 s for it): its handler called
+    # stop.set(), in the main thread, which the signal had caught inside stop.wait() holding the event's lock.
+    import signal
+    import threading
+
+    from freefall_cli.replay import stop_handler
+
+    stop = threading.Event()
+    handler = stop_handler(stop)
+
+    def signalled_inside_wait() -> None:
+        with stop._cond:  # type: ignore[attr-defined]  # where Event.wait holds it when the signal comes
+            handler(signal.SIGINT, None)
+        stop.wait(5.0)
+
+    main = threading.Thread(target=signalled_inside_wait, daemon=True)  # daemon: a deadlock must not hang pytest
+    main.start()
+    main.join(5.0)
+    assert not main.is_alive() and stop.is_set()
+
+
 def test_play_loops_until_stopped_and_starts_where_asked(recording):
     import signal
 

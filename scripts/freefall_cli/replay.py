@@ -6,12 +6,15 @@ import argparse
 import json
 import math
 import sys
+from collections.abc import Callable
 from pathlib import Path
 from typing import TYPE_CHECKING
 
 from freefall_cli.common import CliError
 
 if TYPE_CHECKING:
+    import threading
+
     from freefall_monitor.replay import Replay
 
 
@@ -333,6 +336,19 @@ def run_export(args: argparse.Namespace) -> int:
     return 1 if scan.damage or scan.incomplete else 0
 
 
+def stop_handler(stop: threading.Event) -> Callable[[int, object], None]:
+    """A signal handler that sets ``stop``. Not by ``stop.set()`` in the handler: it runs in the main thread, which
+    may hold the event's lock inside ``stop.wait()`` (the player waits between every two messages), and set()
+    then waited for that lock for ever (3 of 150 SIGINTs to a loop of short waits hung). A thread of its own
+    takes the lock once the main thread lets go of it."""
+    import threading
+
+    def handler(signum: int, frame: object) -> None:
+        threading.Thread(target=stop.set, name="freefall-stop", daemon=True).start()
+
+    return handler
+
+
 def run_play(args: argparse.Namespace) -> int:
     """Play the recording; 0 when it played to its end (or was stopped), 1 when it is damaged."""
     import signal
@@ -363,7 +379,7 @@ def run_play(args: argparse.Namespace) -> int:
     for damage in scan.damage:
         print(f"DAMAGED: {damage.describe()} (not played)", flush=True)
     stop = threading.Event()
-    previous = {sig: signal.signal(sig, lambda *_: stop.set()) for sig in (signal.SIGINT, signal.SIGTERM)}
+    previous = {sig: signal.signal(sig, stop_handler(stop)) for sig in (signal.SIGINT, signal.SIGTERM)}
     rclpy.init(signal_handler_options=rclpy.SignalHandlerOptions.NO)
     node = rclpy.create_node("freefall_bag_play")
     try:
