@@ -262,17 +262,18 @@ class ExtensionJudge:
                     f"freefall_sim restarted at {stamp_of(state):.3f} s (session {before[0][:8]} -> {after[0][:8]})"
                     + self._since_release(stamp_of(previous), "its last state ")
                 )
-            if before[1] != after[1]:
-                return f"the rig was reset at {stamp_of(state):.3f} s" + self._since_release(stamp_of(state))
-            return ""
+            return self._reset_reason(state) if before[1] != after[1] else ""
         # a stream that does not say: a reset shows as every gear back up-locked after a report
         if (
             self._reported
             and all(g.phase == Phase.UPLOCKED for g in state.gears)
             and any(g.phase != Phase.UPLOCKED for g in previous.gears)
         ):
-            return f"the rig was reset at {stamp_of(state):.3f} s" + self._since_release(stamp_of(state))
+            return self._reset_reason(state)
         return ""
+
+    def _reset_reason(self, state: State) -> str:
+        return f"the rig was reset at {stamp_of(state):.3f} s" + self._since_release(stamp_of(state))
 
     def _follow(self, track: _Track, gear: State, actuator: State, previous: State | None, now: float) -> None:
         released = sim_release_time(gear)

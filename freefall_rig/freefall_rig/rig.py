@@ -314,10 +314,14 @@ class Rig:
 
     def wait_held_at(self, t: float) -> None:
         """After :meth:`hold_at`: return once the sim holds at ``t`` (its state of that tick received); RigError
-        after 3 s of wall time per s of sim time still to go (at least 30 s)."""
+        after :meth:`allowance` of ``t``."""
         # held at the first tick at or after t (stamps are whole ticks; 1 us for their rounding)
-        timeout = max(30.0, 3 * (t - self.sim_time))
-        self._wait(lambda: self.sim_time >= t - 1e-6, f"the sim held at {t:.3f} s", timeout)
+        self._wait(lambda: self.sim_time >= t - 1e-6, f"the sim held at {t:.3f} s", self.allowance(t))
+
+    def allowance(self, t: float) -> float:
+        """How long (s of wall time) a wait for the sim to reach ``t`` (s) may take: 3 s per s of sim time still to
+        go, at least ``start_timeout``."""
+        return max(self.start_timeout, 3 * (t - self.sim_now()))
 
     def resume(self) -> None:
         """End a :meth:`hold`, once every command sent meanwhile has reached the sim."""
@@ -347,7 +351,7 @@ class Rig:
                 raise RigError(f"reset failed: {response.message}")
         else:
             self.client.reset_command(at)
-            timeout = max(timeout, 3 * (at - self.sim_now()))  # 3 s of wall time a sim second, as wait_held_at
+            timeout = self.allowance(at)
         try:
             state = self.client.wait_for_state(
                 lambda s: s.reset_count > resets_before, timeout, "the reset in the sim's state", newest

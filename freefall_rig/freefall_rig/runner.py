@@ -209,7 +209,7 @@ def _advance(rig: Rig, t: float) -> None:
             rig.step(ticks)
             rig.wait_sim_time(t - TICK / 2)
     else:
-        rig.wait_sim_time(t, timeout=max(30.0, 3 * (t - rig.sim_time)))
+        rig.wait_sim_time(t, timeout=rig.allowance(t))
 
 
 def covered(report: Any) -> set[str]:
