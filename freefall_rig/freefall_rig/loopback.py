@@ -35,6 +35,7 @@ class ProfileSummary:
 
     path: Path
     whitelist: tuple[str, ...]
+    transports: tuple[str, ...]  # the types of its transport descriptors (UDPv4, SHM, ...)
     builtin_transports: bool
     problems: tuple[str, ...]
 
@@ -45,6 +46,7 @@ def profile_in_force() -> ProfileSummary:
     path = Path(raw)
     problems = []
     whitelist: tuple[str, ...] = ()
+    transports: tuple[str, ...] = ()
     builtin = True
     if not raw:
         problems.append(f"{PROFILE_ENV} is not set: Fast DDS uses every interface")
@@ -63,6 +65,13 @@ def profile_in_force() -> ProfileSummary:
                 for address in wl
                 if address.tag.endswith("address")
             )
+            transports = tuple(
+                (kind.text or "").strip()
+                for descriptor in root.iter()
+                if descriptor.tag.endswith("transport_descriptor")
+                for kind in descriptor
+                if kind.tag.endswith("type")
+            )
             builtin = not any(
                 el.tag.endswith("useBuiltinTransports") and (el.text or "").strip() == "false" for el in root.iter()
             )
@@ -70,7 +79,7 @@ def profile_in_force() -> ProfileSummary:
                 problems.append(f"interface whitelist {list(whitelist)} is not loopback-only")
             if builtin:
                 problems.append("built-in transports are enabled (they bind other interfaces)")
-    return ProfileSummary(path, whitelist, builtin, tuple(problems))
+    return ProfileSummary(path, whitelist, transports, builtin, tuple(problems))
 
 
 def _is_loopback(address: str) -> bool:

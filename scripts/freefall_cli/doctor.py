@@ -42,8 +42,8 @@ def run(args: argparse.Namespace) -> int:
     print(f"rmw           {rclpy.get_rmw_implementation_identifier()}")
     profile = profile_in_force()
     print(
-        f"dds profile   {profile.path} (interfaces {', '.join(profile.whitelist) or '-'}, "
-        f"built-in transports {'on' if profile.builtin_transports else 'off'})"
+        f"dds profile   {profile.path} (transports {', '.join(profile.transports) or '-'}; UDP on "
+        f"{', '.join(profile.whitelist) or '-'}; built-in transports {'on' if profile.builtin_transports else 'off'})"
     )
     problems += profile.problems
     domain = int(os.environ.get("ROS_DOMAIN_ID", "0"))
