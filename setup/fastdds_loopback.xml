@@ -1,27 +1,22 @@
 <?xml version="1.0" encoding="UTF-8"?>
 <!--
   Loopback-only Fast DDS profile of the freefall rig (ROS_LOCALHOST_ONLY alone still binds a socket to the
-  external address). Every participant has two transports and no built-in ones: shared memory, which carries the
-  topics' data between the rig's processes, and a UDPv4 transport whitelisted to 127.0.0.1, which carries
-  discovery (and data to a process without shared memory). No socket is bound to another interface and no DDS
-  traffic leaves this machine.
+  external address). Every participant uses a single UDPv4 transport whitelisted to 127.0.0.1
+  and no built-in transports (no shared memory, no other interfaces): no DDS traffic leaves this machine.
+
+  Not shared memory, though Fast DDS takes it by default and it is faster: beside UDP it carried the data between
+  the rig's processes, the transport floor of `freefall bench monitor` went from 60-75 to 120-160 sim s per wall s,
+  and a fast rig with the monitor recording from 30-42 to 34-44 sim s per wall s over an extension (4 x 7 runs,
+  alternating). But a reader that stops taking (a tool held in a debugger, a process stopped with SIGSTOP) then
+  slows every writer that sends to it: Fast DDS judges its port unresponsive after healthy_check_timeout_ms (1 s)
+  and from then on reopens the port for every sample, and a fast rig beside one stopped reader fell to 0.16-0.39
+  of its pace (`bench monitor` measures it; on UDP 1.2-1.5: the stopped reader's socket fills and drops its
+  datagrams alone). A longer timeout only moves the harm: a writer opening the port of a stopped reader waits for
+  it. A rig other software is tested against must not slow down because one of that software's nodes stopped.
 -->
 <dds xmlns="http://www.eprosima.com/XMLSchemas/fastRTPS_Profiles">
   <profiles>
     <transport_descriptors>
-      <!-- Shared memory (Fast DDS's own, as in its default configuration): a sample is written once into the
-           writer's segment in /dev/shm and each reader on this machine is handed a reference to it, where UDP sent
-           each reader a copy through the kernel. A fast sim publishes three samples a tick to two readers (the
-           monitor and the rig's client): a bare publisher of them (`freefall bench monitor`'s baseline) went from
-           60-75 to 120-160 sim s per wall s. The rig itself is bound by its Python more than by its transport: a
-           fast rig with the monitor recording, 4 x 7 extensions alternating, went from 30-42 to 34-44 sim s per
-           wall s over an extension (medians of 7) and from 34-52 to 48-60 running on after it.
-           A process killed outright leaves its port files in /dev/shm (52 KB each, a few per domain); the next
-           participant on that port takes them over. -->
-      <transport_descriptor>
-        <transport_id>freefall_shm</transport_id>
-        <type>SHM</type>
-      </transport_descriptor>
       <transport_descriptor>
         <transport_id>freefall_loopback_udp</transport_id>
         <type>UDPv4</type>
@@ -31,8 +26,7 @@
         <!-- Unicast discovery probes participant ports 0..N-1 on 127.0.0.1: room for many nodes per domain. -->
         <maxInitialPeersRange>32</maxInitialPeersRange>
         <!-- Each socket may queue 4 MB of received datagrams (the system default is 208 KB, and Linux caps the
-             request at net.core.rmem_max), for data that comes over UDP (from a process on this profile's UDP
-             transport alone). When a fast sim sent its readers 25-50 MB/s that way, at 208 KB a reader's socket
+             request at net.core.rmem_max). A fast sim sends its readers 25-50 MB/s; at 208 KB a reader's socket
              overflowed whenever its receiving thread was off the CPU for 1-2 ms, and a busy two-core machine
              dropped 600 datagrams in five fast extensions and 2,400-3,000 in 3 s of a fast rig running on (each
              asked for again, at the next announcement); with 4 MB, none in either. -->
@@ -42,7 +36,6 @@
     <participant profile_name="freefall_loopback" is_default_profile="true">
       <rtps>
         <userTransports>
-          <transport_id>freefall_shm</transport_id>
           <transport_id>freefall_loopback_udp</transport_id>
         </userTransports>
         <useBuiltinTransports>false</useBuiltinTransports>
@@ -62,8 +55,9 @@
             <locator><udpv4><address>127.0.0.1</address></udpv4></locator>
           </initialPeersList>
         </builtin>
-        <!-- No defaultUnicastLocatorList: one would hold the data to its UDP locators and leave shared memory
-             unused. Each transport makes its own (the UDP one only on 127.0.0.1, its whitelist). -->
+        <defaultUnicastLocatorList>
+          <locator><udpv4><address>127.0.0.1</address></udpv4></locator>
+        </defaultUnicastLocatorList>
       </rtps>
     </participant>
     <!-- A writer with samples not yet acknowledged announces its history every 20 ms (default 3 s), and a reader

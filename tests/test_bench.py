@@ -137,3 +137,21 @@ def test_bench_monitors_fast_run_times_the_models_extension_and_counts_its_costs
     assert run["steady_sim_seconds_per_wall_second"] > 0
     assert isinstance(run["udp_receive_buffer_drops"], int) and run["udp_receive_buffer_drops"] >= 0  # a count
     assert not [p for p in psutil.Process().children(recursive=True) if "_node" in " ".join(p.cmdline())]
+
+
+def test_bench_monitors_fast_pace_beside_a_reader_it_stops(monkeypatch):
+    """The pace of a fast rig beside a bare reader, while it takes and once stopped: both measured on a rig that
+    runs on, and the stopped reader is gone afterwards (continued, then stopped as every node process is)."""
+    import psutil
+
+    from freefall_cli import bench as bench_module
+
+    monkeypatch.setattr(bench_module, "COST_WINDOW", 0.5)
+    monkeypatch.setattr(bench_module, "STOPPED_READER_WAIT", 0.5)
+    figures = bench_module._fast_beside_stopped_reader()
+    assert figures["taking_sim_seconds_per_wall_second"] > 0 and figures["stopped_sim_seconds_per_wall_second"] > 0
+    assert (
+        figures["ratio"]
+        == figures["stopped_sim_seconds_per_wall_second"] / figures["taking_sim_seconds_per_wall_second"]
+    )
+    assert not [p for p in psutil.Process().children(recursive=True) if "transport_floor" in " ".join(p.cmdline())]

@@ -1,7 +1,6 @@
 """The launch-free test harness: private domains, in-process and subprocess nodes, guaranteed teardown,
 and DDS confined to loopback."""
 
-import contextlib
 import os
 import signal
 import subprocess
@@ -9,7 +8,6 @@ import sys
 import textwrap
 import threading
 import time
-from collections.abc import Callable, Iterator
 from pathlib import Path
 
 import psutil
@@ -25,45 +23,25 @@ ECHO_NODE = Path(__file__).parent / "nodes" / "echo_node.py"
 LIFECYCLE_NODE = Path(__file__).parent / "nodes" / "lifecycle_node.py"
 
 
-@contextlib.contextmanager
-def pinger(domain_id: int) -> Iterator[Callable[[float], str]]:
-    """A fresh participant on ``domain_id``, alive while in the block; the callable publishes pings until a pong
-    comes back (within its timeout, s) and returns the pong."""
+def ping_until_pong(domain_id: int, timeout: float = 15.0) -> str:
+    """From a fresh participant on ``domain_id``: publish pings until a pong comes back; returns it."""
     ctx = rclpy.Context()
     rclpy.init(context=ctx, domain_id=domain_id, signal_handler_options=rclpy.SignalHandlerOptions.NO)
     try:
         node = rclpy.create_node("pinger", context=ctx)
         got: list[str] = []
         node.create_subscription(String, "/test/pong", lambda m: got.append(m.data), 10)
-        publisher = node.create_publisher(String, "/test/ping", 10)
+        ping = node.create_publisher(String, "/test/ping", 10)
         executor = SingleThreadedExecutor(context=ctx)
         executor.add_node(node)
-
-        def ping(timeout: float) -> str:
-            deadline = time.monotonic() + timeout
-            while not got and time.monotonic() < deadline:
-                publisher.publish(String(data=f"ping {domain_id}"))
-                executor.spin_once(timeout_sec=0.05)
-            assert got, f"no pong on domain {domain_id} within {timeout} s"
-            return got[0]
-
-        yield ping
+        deadline = time.monotonic() + timeout
+        while not got and time.monotonic() < deadline:
+            ping.publish(String(data=f"ping {domain_id}"))
+            executor.spin_once(timeout_sec=0.05)
+        assert got, f"no pong on domain {domain_id} within {timeout} s"
+        return got[0]
     finally:
         ctx.try_shutdown()
-
-
-def ping_until_pong(domain_id: int, timeout: float = 15.0) -> str:
-    """From a fresh participant on ``domain_id``: publish pings until a pong comes back; returns it."""
-    with pinger(domain_id) as ping:
-        return ping(timeout)
-
-
-def shared_memory_segments(pid: int) -> set[str]:
-    """The Fast DDS shared-memory segments (not the port queues) process ``pid`` has mapped: its own and those of
-    the writers it has taken samples from."""
-    with open(f"/proc/{pid}/maps") as maps:
-        files = {line.split()[-1] for line in maps if "/dev/shm/fastrtps_" in line}
-    return {Path(f).name for f in files if not Path(f).name.startswith("fastrtps_port")}
 
 
 def test_a_spin_with_a_wake_interval_runs_callbacks_no_closer_than_it(ros_domain):
@@ -202,17 +180,6 @@ def test_nodes_on_different_domains_do_not_talk(node_process, ros_domain):
     node_process([sys.executable, str(ECHO_NODE)], name="echo")
     with lease_domain() as other, pytest.raises(AssertionError, match="no pong"):
         ping_until_pong(other.domain_id, timeout=3.0)
-
-
-def test_data_between_processes_goes_by_shared_memory(node_process, ros_domain):
-    """The profile's shared-memory transport carries the data: after a ping and its pong each process has mapped
-    the other's segment as well as its own (on UDP alone neither maps any)."""
-    proc = node_process([sys.executable, str(ECHO_NODE)], name="echo")
-    with pinger(ros_domain) as ping:
-        ping(15.0)
-        mine, theirs = shared_memory_segments(os.getpid()), shared_memory_segments(proc.pid)
-    assert len(mine) >= 2 and len(theirs) >= 2, (mine, theirs)
-    assert mine & theirs, f"no segment in common: this process {mine}, the echo node {theirs}"
 
 
 def test_no_socket_leaves_loopback(node_process, ros_domain):

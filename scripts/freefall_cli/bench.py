@@ -527,6 +527,12 @@ def bench_monitor(repeat: int) -> dict:
         f"sim's DDS event thread woke {fast['sim_event_thread_wakes_per_tick']:.2f} times a tick; UDP datagrams "
         f"dropped for a full receive buffer meanwhile (the whole machine's): {fast['udp_receive_buffer_drops']}"
     )
+    stalled = _fast_beside_stopped_reader()
+    print(
+        f"  beside a reader of the tick topics that stops taking (SIGSTOP, as a tool held in a debugger): "
+        f"{stalled['taking_sim_seconds_per_wall_second']:.1f} sim s per wall s while it takes, "
+        f"{stalled['stopped_sim_seconds_per_wall_second']:.1f} once stopped (ratio {stalled['ratio']:.2f})"
+    )
     floor = _transport_floor(2, repeat)
     share = fast["sim_seconds_per_wall_second"] / floor["sim_seconds_per_wall_second"]
     print(
@@ -540,6 +546,7 @@ def bench_monitor(repeat: int) -> dict:
             "fast mode with recording", fast["sim_seconds_per_wall_second"], 50.0, unit=" sim s/s"
         ),
         "fast_every_tick_recorded": judged("fast mode ticks recorded (worst run)", recorded, 1.0),
+        "fast_beside_stopped_reader": judged("fast mode beside a stopped reader / taking", stalled["ratio"], 0.7),
     }
     return {
         "writer": writer_figures,
@@ -548,6 +555,7 @@ def bench_monitor(repeat: int) -> dict:
         "monitor_cpu_percent_runs": shares,
         "fast": fast,
         "fast_runs": runs,
+        "fast_beside_stopped_reader": stalled,
         "rig_start_s": start,
         "transport_floor": floor,
         "fast_share_of_floor": share,
@@ -674,6 +682,68 @@ def _fast_recording() -> dict:
 
 
 COST_WINDOW = 2.0  # s of wall time over which _fast_cost_per_tick counts
+STOPPED_READER_WAIT = 3.0  # s a stopped reader is left before the sim's pace is measured (Fast DDS's shared
+# memory transport judged a port whose reader stopped unresponsive after 1 s, and the writers slowed from then on)
+
+
+def _fast_beside_stopped_reader() -> dict:
+    """A fast rig running on (the monitor recording) beside a bare reader of the tick topics in a process of its
+    own (:mod:`freefall_cli.transport_floor`): the sim seconds per wall second over COST_WINDOW s while the reader
+    takes, and again once it has been stopped (SIGSTOP) for STOPPED_READER_WAIT s. A stopped reader must cost the
+    rig nothing: its writers drop what it cannot take and go on."""
+    import os
+    import shutil
+    import signal
+    import tempfile
+    import time
+    from pathlib import Path
+
+    from freefall_common.names import RIG_STATE
+    from freefall_rig.launching import NodeProcess, wait_for
+    from freefall_rig.rig import Rig
+
+    work = Path(tempfile.mkdtemp(prefix="freefall-bench-"))
+    try:
+        with Rig("fast", bag_dir=work / "bag") as rig:
+            reader = NodeProcess(
+                [sys.executable, "-m", "freefall_cli.transport_floor", "read"],
+                domain_id=rig.domain_id,
+                log_path=work / "reader.log",
+            ).start()
+            try:
+                topic = rig.client.node.resolve_topic_name(RIG_STATE)
+                if not wait_for(
+                    lambda: any(
+                        info.node_name == "freefall_bench_floor_reader"
+                        for info in rig.client.node.get_subscriptions_info_by_topic(topic)
+                    ),
+                    30,
+                ):
+                    raise RuntimeError("the bare reader did not join the rig's domain within 30 s")
+                rig.release()
+                rig.wait_report()
+
+                def pace() -> float:
+                    began = rig.sim_now()
+                    time.sleep(COST_WINDOW)
+                    return (rig.sim_now() - began) / COST_WINDOW
+
+                taking = pace()
+                os.kill(reader.pid, signal.SIGSTOP)
+                try:
+                    time.sleep(STOPPED_READER_WAIT)
+                    stopped = pace()
+                finally:
+                    os.kill(reader.pid, signal.SIGCONT)
+            finally:
+                reader.stop()
+    finally:
+        shutil.rmtree(work, ignore_errors=True)
+    return {
+        "taking_sim_seconds_per_wall_second": taking,
+        "stopped_sim_seconds_per_wall_second": stopped,
+        "ratio": stopped / taking,
+    }
 
 
 def _fast_cost_per_tick(rig: Rig) -> dict:
