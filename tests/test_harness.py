@@ -305,3 +305,46 @@ def test_the_bench_latency_baseline_answers_a_release_at_once(node_process, ros_
         assert [g.phase for g in moving.gears[1:]] == [0, 0]  # only the gear released moves
         client.release()
         client.wait_for_state(lambda s: all(g.phase == 1 for g in s.gears), 5, "every gear IN_TRANSIT")
+
+
+LOOPBACK_PROFILE = """<?xml version="1.0" encoding="UTF-8"?>
+<dds xmlns="http://www.eprosima.com/XMLSchemas/fastRTPS_Profiles"><profiles>
+  <transport_descriptors>
+    <transport_descriptor><transport_id>udp</transport_id><type>UDPv4</type>
+      <interfaceWhiteList><address>{address}</address></interfaceWhiteList></transport_descriptor>{extra}
+  </transport_descriptors>
+  <participant profile_name="p" is_default_profile="true"><rtps>
+    <userTransports><transport_id>udp</transport_id></userTransports>
+    <useBuiltinTransports>{builtin}</useBuiltinTransports>
+  </rtps></participant>
+</profiles></dds>
+"""
+
+
+@pytest.mark.parametrize(
+    ("fields", "problem"),
+    [
+        ({}, None),
+        ({"address": "192.168.1.10"}, "not loopback-only"),
+        ({"builtin": "true"}, "built-in transports are enabled"),
+        (
+            {"extra": "<transport_descriptor><transport_id>shm</transport_id><type>SHM</type></transport_descriptor>"},
+            "shared-memory transport",
+        ),
+    ],
+)
+def test_doctor_judges_the_dds_profile_in_force(tmp_path, monkeypatch, fields, problem):
+    """The rig's own profile passes; a profile that would let traffic off loopback (another interface, the
+    built-in transports) or that has shared memory is named for it."""
+    from freefall_rig.loopback import PROFILE_ENV, profile_in_force
+
+    assert profile_in_force().problems == ()  # the profile this suite runs on
+    values = {"address": "127.0.0.1", "builtin": "false", "extra": "", **fields}
+    path = tmp_path / "profile.xml"
+    path.write_text(LOOPBACK_PROFILE.format(**values))
+    monkeypatch.setenv(PROFILE_ENV, str(path))
+    summary = profile_in_force()
+    if problem is None:
+        assert summary.problems == () and summary.transports == ("UDPv4",)
+    else:
+        assert len(summary.problems) == 1 and problem in summary.problems[0], summary.problems

@@ -79,6 +79,11 @@ def profile_in_force() -> ProfileSummary:
                 problems.append(f"interface whitelist {list(whitelist)} is not loopback-only")
             if builtin:
                 problems.append("built-in transports are enabled (they bind other interfaces)")
+            if "SHM" in transports:
+                problems.append(
+                    "a shared-memory transport: a reader that stops taking (a node held in a debugger) slows every "
+                    "writer sending to it, the rig's too (the rig's profile says why it has none)"
+                )
     return ProfileSummary(path, whitelist, transports, builtin, tuple(problems))
 
 
