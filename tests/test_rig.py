@@ -130,9 +130,13 @@ def test_wait_phase_waits_for_the_phase_from_now_on_not_one_seen_before(rig_fact
     reset_seen = rig.sim_time
     up = rig.wait_phase("nose_gear", "UPLOCKED")
     assert stamp_seconds(up.header.stamp) > stamp_seconds(first_lock.header.stamp)
-    second_release = rig.sim_time + 0.5
+    # held, the sim cannot reach the release before the wait below looks (running, it passed half a second of
+    # sim time while a test thread beside two CPU hogs went from the release to the wait, which then waited for
+    # an UPLOCKED that never came again)
+    second_release = rig.hold() + 0.5
     rig.release(at=second_release)
-    assert rig.wait_phase("nose_gear", "UPLOCKED") is not None  # already in phase: at once
+    assert rig.wait_phase("nose_gear", "UPLOCKED", timeout=5.0) is not None  # already in phase: at once
+    rig.resume()
     second_lock = rig.wait_phase("nose_gear", "DOWNLOCKED")
     assert stamp_seconds(second_lock.header.stamp) > second_release + 6.0 > reset_seen  # its own extension
 
