@@ -698,6 +698,7 @@ def _fast_beside_stopped_reader() -> dict:
     import time
     from pathlib import Path
 
+    from freefall_cli.transport_floor import READER_NODE
     from freefall_common.names import RIG_STATE
     from freefall_rig.launching import NodeProcess, wait_for
     from freefall_rig.rig import Rig
@@ -714,8 +715,7 @@ def _fast_beside_stopped_reader() -> dict:
                 topic = rig.client.node.resolve_topic_name(RIG_STATE)
                 if not wait_for(
                     lambda: any(
-                        info.node_name == "freefall_bench_floor_reader"
-                        for info in rig.client.node.get_subscriptions_info_by_topic(topic)
+                        info.node_name == READER_NODE for info in rig.client.node.get_subscriptions_info_by_topic(topic)
                     ),
                     30,
                 ):

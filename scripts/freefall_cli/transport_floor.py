@@ -37,6 +37,7 @@ TICK_TOPICS = {
     names.MARKERS: MarkerArray,
 }
 TICK_PERIOD = 0.01  # s, the sim's default tick
+READER_NODE = "freefall_bench_floor_reader"
 MATCH_TIMEOUT = 30.0  # s of wall time for the readers to be matched, and again to acknowledge the last tick
 
 
@@ -44,7 +45,7 @@ class FloorReader(Node):
     """Takes every message of the tick topics raw, off the executor (as the monitor's intake does), and drops it."""
 
     def __init__(self) -> None:
-        super().__init__("freefall_bench_floor_reader")
+        super().__init__(READER_NODE)
         self._reader = Reader(self, self._drop, name="freefall-floor-reader")
         for topic, msg_class in TICK_TOPICS.items():
             self._reader.subscribe(msg_class, topic, TICK_HISTORY_DEPTH, raw=True)
@@ -118,7 +119,7 @@ def main(argv: list[str] | None = None) -> int:
     """``read`` or ``publish TICKS READERS``."""
     args = sys.argv[1:] if argv is None else argv
     if args[:1] == ["read"]:
-        return run_node(FloorReader, "freefall_bench_floor_reader")
+        return run_node(FloorReader, READER_NODE)
     if args[:1] == ["publish"] and len(args) == 3 and all(a.isdigit() and int(a) >= 1 for a in args[1:]):
         print(json.dumps(publish(int(args[1]), int(args[2]))), flush=True)
         return 0
