@@ -10,7 +10,7 @@
   alternating). But a reader that stops taking (a tool held in a debugger, a process stopped with SIGSTOP) then
   slows every writer that sends to it: Fast DDS judges its port unresponsive after healthy_check_timeout_ms (1 s)
   and from then on reopens the port for every sample, and a fast rig beside one stopped reader fell to 0.16-0.39
-  of its pace (`bench monitor` measures it; on UDP 1.2-1.5: the stopped reader's socket fills and drops its
+  of its pace (`bench monitor` measures it; on UDP 1.08-1.45: the stopped reader's socket fills and drops its
   datagrams alone). A longer timeout only moves the harm: a writer opening the port of a stopped reader waits for
   it. A rig other software is tested against must not slow down because one of that software's nodes stopped.
 -->
