@@ -58,20 +58,8 @@ def profile_in_force() -> ProfileSummary:
         except ET.ParseError as err:
             problems.append(f"{path}: not valid XML ({err})")
         else:
-            whitelist = tuple(
-                (address.text or "").strip()
-                for wl in root.iter()
-                if wl.tag.endswith("interfaceWhiteList")
-                for address in wl
-                if address.tag.endswith("address")
-            )
-            transports = tuple(
-                (kind.text or "").strip()
-                for descriptor in root.iter()
-                if descriptor.tag.endswith("transport_descriptor")
-                for kind in descriptor
-                if kind.tag.endswith("type")
-            )
+            whitelist = _child_texts(root, "interfaceWhiteList", "address")
+            transports = _child_texts(root, "transport_descriptor", "type")
             builtin = not any(
                 el.tag.endswith("useBuiltinTransports") and (el.text or "").strip() == "false" for el in root.iter()
             )
@@ -85,6 +73,18 @@ def profile_in_force() -> ProfileSummary:
                     "writer sending to it, the rig's too (the rig's profile says why it has none)"
                 )
     return ProfileSummary(path, whitelist, transports, builtin, tuple(problems))
+
+
+def _child_texts(root: ET.Element, parent: str, child: str) -> tuple[str, ...]:
+    """The stripped texts of every ``child`` element of every ``parent`` element under ``root`` (tags matched
+    without their XML namespace)."""
+    return tuple(
+        (element.text or "").strip()
+        for outer in root.iter()
+        if outer.tag.endswith(parent)
+        for element in outer
+        if element.tag.endswith(child)
+    )
 
 
 def _is_loopback(address: str) -> bool:
