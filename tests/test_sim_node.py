@@ -349,6 +349,34 @@ def test_a_reset_on_seeing_the_state_of_the_hold_finds_the_sim_held(in_process, 
         client.close()
 
 
+def test_a_held_fast_sim_ticks_again_as_soon_as_it_is_resumed_and_stops_at_once(in_process, ros_domain, monkeypatch):
+    """A held sim looks at its hold every 10 ms, and a resume (or a stop) does not wait for the next look: here
+    the looks are 60 s apart, and the sim still ticks again within the wait's 20 s."""
+    from rclpy.parameter import Parameter
+
+    from freefall_sim import sim_node
+    from freefall_sim.sim_node import SimNode
+
+    handle = in_process(lambda context: SimNode(context=context, parameter_overrides=[Parameter("mode", value="fast")]))
+    stepping = handle.node._thread
+    client = RigClient(ros_domain)
+    try:
+        client.wait_for_sim(timeout=20)
+        monkeypatch.setattr(sim_node, "FAST_MODE_WAIT", 6.0)  # a look at the hold every 60 s
+        held_at = stamp_seconds(client.hold(True).sim_time)
+        client.wait_for_latest(lambda s: stamp_seconds(s.header.stamp) >= held_at - 1e-6, 20, "the state held at")
+        time.sleep(0.2)  # the stepping thread is in its wait
+        assert client.hold(False).success
+        client.wait_for_latest(lambda s: stamp_seconds(s.header.stamp) > held_at + TICK / 2, 20, "a tick after resume")
+        client.hold(True)
+    finally:
+        client.close()
+    began = time.monotonic()
+    handle.stop()  # the stepping thread, held again, is woken to stop
+    assert time.monotonic() - began < 4.0  # (it is joined for 5 s at most)
+    assert not stepping.is_alive()
+
+
 @pytest.mark.parametrize("roll", [0.08, -0.08])
 def test_roll_before_release_separates_the_main_gears_mirrored(start_sim, roll):
     # lockstep: the stream is what the test steps (12 s, every state kept); a fast sim with no monitor to pace it

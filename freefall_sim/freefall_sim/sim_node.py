@@ -103,7 +103,9 @@ MAX_STEP_TICKS = 1_000_000
 # ticks/s, and a queue that grows without end first slows it further, then loses ticks. A monitor whose
 # indications stop for this long is taken as gone, and the sim runs free.
 MONITOR_PATIENCE = 1.0  # s of wall time
-FAST_MODE_WAIT = 1e-3  # s of wall time between looks at the monitor's progress
+# s of wall time between looks at the monitor's progress (fast mode waiting for it) and, ten times as long, at a
+# hold; a resume, an indication of the monitor's and a stop end the wait at once (_nap)
+FAST_MODE_WAIT = 1e-3
 HEARTBEAT_PERIOD = 0.1  # s of wall time
 # At a stop, how long the readers get to acknowledge what was published (s of wall time): rmw_fastrtps sends
 # from a thread of its own, which trails a fast sim, and a stop cut the unsent tail (up to ~1.8 s of sim time
@@ -184,6 +186,8 @@ class SimNode(Node):
         self._lateness: deque[float] = deque(maxlen=2000)  # s, realtime ticks
         self._tick_cost: deque[float] = deque(maxlen=2000)  # s of wall time per tick
         self._stop = threading.Event()
+        # set, after what it tells has changed, by a resume, an indication and a stop: ends the stepping's nap
+        self._wake = threading.Event()
         self._reset_done = threading.Event()
         self._rebase = False  # set when real_time_factor changes: the realtime schedule restarts
         self._held = threading.Event()  # set by /freefall_sim/hold: no tick until it is cleared
@@ -349,6 +353,7 @@ class SimNode(Node):
 
     def _on_indication(self, msg: GearIndication) -> None:
         self._pace.heard(seconds(msg.header.stamp), time.monotonic())
+        self._wake.set()
 
     def _reject(self, text: str) -> None:
         self._rejected += 1
@@ -392,6 +397,7 @@ class SimNode(Node):
             self._held.set()
         else:
             self._held.clear()  # (a hold due at a later sim time stays due)
+            self._wake.set()
         with self._lock:  # a tick in progress ends before the answer
             now = self.core.time
         response.success, response.sim_time = True, time_msg(now)
@@ -502,7 +508,7 @@ class SimNode(Node):
         while self._held.is_set():
             self._activity = Activity.HELD
             self._publish_due()
-            if self._stop.wait(FAST_MODE_WAIT * 10):
+            if self._nap(FAST_MODE_WAIT * 10):
                 return False
         self._activity = Activity.TICKING
         return True
@@ -578,7 +584,7 @@ class SimNode(Node):
                     )
             self._activity = Activity.WAITING_FOR_MONITOR if waiting else Activity.TICKING
             if waiting:
-                if self._stop.wait(FAST_MODE_WAIT):
+                if self._nap(FAST_MODE_WAIT):
                     break
                 self._paced += time.monotonic() - began
             else:
@@ -590,6 +596,13 @@ class SimNode(Node):
                     break
                 self._tick(unless_held=True)
             self._publish_due()
+
+    def _nap(self, timeout: float) -> bool:
+        """Wait up to ``timeout`` s, less if woken (a resume, an indication, a stop); True if the node stops.
+        A wake that comes between the caller's look and this wait ends it at once (the event stays set)."""
+        self._wake.wait(timeout)
+        self._wake.clear()
+        return self._stop.is_set()
 
     def _monitor_subscribed(self) -> bool:
         """Whether freefall_monitor (in this namespace) subscribes to every tick topic, and is matched."""
@@ -716,6 +729,7 @@ class SimNode(Node):
         """Stop the stepping thread, let the readers take what was published (within DELIVERY_TIMEOUT), then
         destroy the node."""
         self._stop.set()
+        self._wake.set()
         if self._thread is not None:
             self._thread.join(timeout=5.0)
         if self.context.ok():
