@@ -193,6 +193,35 @@ def test_a_topic_read_with_no_limit_hands_its_whole_backlog_over_in_one_wake_up(
     assert all(unlimited not in b for b in batches[1:])
 
 
+def test_a_message_of_an_unbatched_topic_ends_a_rest_at_once_and_a_stop_still_does(nodes):
+    """The rig's client reads reports so: a wait for one is not held by a rest taken for the states."""
+    listener, talker = nodes
+    texts: list[tuple[str, str]] = []
+
+    def keep(batch: Batch) -> None:
+        texts.extend((topic, deserialize_message(data, String).data) for topic, taken in batch for data, _ in taken)
+
+    reader = Reader(listener, keep, min_interval=30.0)  # each wake-up that takes a message rests 30 s after
+    (batched, _), (unbatched, _) = TOPICS
+    reader.subscribe(String, batched, 10, raw=True)
+    reader.subscribe(String, unbatched, 10, raw=True, batched=False)
+    publishers = {topic: talker.create_publisher(String, topic, 10) for topic, _ in TOPICS}
+    wait_until(lambda: all(p.get_subscription_count() for p in publishers.values()), "match")
+    reader.start()
+    try:
+        publishers[batched].publish(String(data="first"))
+        wait_until(lambda: texts, "the first message")  # the reader now rests
+        publishers[unbatched].publish(String(data="report"))
+        wait_until(lambda: len(texts) == 2, "the unbatched message within the rest", timeout=10.0)
+    finally:
+        began = time.monotonic()
+        reader.stop()  # in the rest that followed the second wake-up
+        stopped_in = time.monotonic() - began
+    assert texts == [(batched, "first"), (unbatched, "report")]
+    assert reader.wake_ups == 2
+    assert stopped_in < 5.0, f"stop() took {stopped_in:.1f} s"
+
+
 def test_periodic_work_runs_on_the_intakes_thread_under_its_lock_with_no_message_coming(nodes):
     listener, _ = nodes
     lock = threading.RLock()

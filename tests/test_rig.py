@@ -195,6 +195,58 @@ def test_the_client_takes_a_topics_backlog_in_a_few_wake_ups(ros_domain):
         rclpy.try_shutdown(context=context)
 
 
+def test_a_clients_wait_ends_when_a_report_or_a_service_answer_comes_not_at_its_next_look(ros_domain, monkeypatch):
+    """A wait looks again as soon as the client's reader keeps a message or a service answers; a report ends the
+    rest its reader takes after the states. Here the looks are 60 s apart and the rest 30 s: each wait would
+    take 20 s (its timeout) or more without both."""
+    import threading
+
+    import rclpy
+    from rclpy.executors import SingleThreadedExecutor
+    from std_srvs.srv import Trigger
+
+    from freefall_common import names
+    from freefall_common.ros import LATCHED, TICK_HISTORY_DEPTH
+    from freefall_interfaces.msg import ExtensionReport, RigState
+    from freefall_rig import client as client_module
+
+    context = rclpy.Context()
+    rclpy.init(context=context, domain_id=ros_domain, signal_handler_options=rclpy.SignalHandlerOptions.NO)
+    client = client_module.RigClient(ros_domain, name="news_client", min_interval=30.0)
+    executor = SingleThreadedExecutor(context=context)
+    spinning = threading.Event()
+    spinning.set()
+    try:
+        node = rclpy.create_node("news_nodes", context=context)
+        states = node.create_publisher(RigState, names.RIG_STATE, TICK_HISTORY_DEPTH)
+        reports = node.create_publisher(ExtensionReport, names.REPORT, LATCHED)
+        node.create_service(Trigger, "news_trigger", lambda _request, response: response)
+        executor.add_node(node)
+        spinner = threading.Thread(target=lambda: [executor.spin_once(0.05) for _ in iter(spinning.is_set, False)])
+        spinner.start()
+        client.wait_for(lambda: states.get_subscription_count() and reports.get_subscription_count(), 15, "match")
+        client.call(Trigger, "/news_trigger", Trigger.Request(), timeout=15)  # the service matched too
+        monkeypatch.setattr(client_module, "WAIT_POLL", 60.0)  # from here on, only news ends a wait soon
+        states.publish(RigState())
+        client.wait_for(lambda: len(client.states) == 1, 20, "the state")  # the client's reader now rests
+        began = time.monotonic()
+        reports.publish(ExtensionReport(summary="news"))
+        client.wait_for(lambda: client.reports, 20, "the report")
+        report_in = time.monotonic() - began
+        began = time.monotonic()
+        client.call(Trigger, "/news_trigger", Trigger.Request(), timeout=20)
+        answer_in = time.monotonic() - began
+        assert report_in < 10.0, f"the report was seen {report_in:.1f} s after it was sent"
+        assert answer_in < 10.0, f"the service call took {answer_in:.1f} s"
+    finally:
+        spinning.clear()
+        client.close()
+        if "spinner" in locals():
+            spinner.join()
+        executor.shutdown()
+        rclpy.try_shutdown(context=context)
+
+
 @pytest.mark.parametrize("mode", ["fast", "realtime"])
 def test_a_rig_whose_monitor_refuses_to_start_says_why_and_leaves_no_node(rig_factory, mode):
     """The fast sim starts beside the monitor; when the monitor refuses, the rig says why (the monitor's own

@@ -13,7 +13,8 @@ ms of CPU; the monitor's 10 Hz timers were 2 % of a core).
 A wake-up costs 0.1-0.2 ms of CPU whatever it takes: after a few milliseconds asleep, rclpy, rcl and Fast DDS
 run from cold caches (one raw take costs 90-120 us after a 2 ms sleep, 8 us back to back). A reader that need
 not answer at once can rest ``min_interval`` s from one wake-up to the next and take what came meanwhile in one
-batch; it does not rest while it is behind (a topic gave :data:`TAKE_LIMIT` messages).
+batch; it does not rest while it is behind (a topic gave :data:`TAKE_LIMIT` messages), and a message of a topic
+subscribed with ``batched=False`` (a rare one that someone waits for: a report) ends the rest at once.
 
 The subscriptions have no QoS event handlers (the executor would wake for their events, and with the
 subscription outside its wait set it would wake in a loop): :meth:`Reader.unmatched` tells instead which
@@ -26,6 +27,7 @@ import threading
 import time
 from collections.abc import Callable
 from dataclasses import dataclass
+from typing import Any
 
 from rclpy.callback_groups import CallbackGroup
 from rclpy.event_handler import SubscriptionEventCallbacks
@@ -92,6 +94,7 @@ class Reader:
         self._min_interval_ns = round(min_interval * 1e9)
         self._group = _NotByTheExecutor()
         self._subscriptions: list[tuple[str, Subscription, int | None]] = []  # (topic, subscription, take limit)
+        self._unbatched: list[Subscription] = []  # whose messages end a rest
         self._periodic: list[_Periodic] = []
         self.failure: Exception | None = None  # what ended the thread, for the owner to raise
         self.wake_ups = 0  # wake-ups that found a message
@@ -100,11 +103,18 @@ class Reader:
         self._thread = threading.Thread(target=self._run, name=name, daemon=True)
 
     def subscribe(
-        self, msg_class: type, topic: str, qos: QoSProfile | int, raw: bool = False, limit: int | None = TAKE_LIMIT
+        self,
+        msg_class: type,
+        topic: str,
+        qos: QoSProfile | int,
+        raw: bool = False,
+        limit: int | None = TAKE_LIMIT,
+        batched: bool = True,
     ) -> None:
         """Subscribe to ``topic`` (before :meth:`start`); ``raw``: hand over CDR bytes, not messages; ``limit``:
         at most this many messages a wake-up (None: every one waiting, so that the newest taken is the newest
-        received, however far the thread fell behind)."""
+        received, however far the thread fell behind); ``batched``: its messages wait out a rest (min_interval),
+        else one ends it."""
         subscription = self._node.create_subscription(
             msg_class,
             topic,
@@ -115,6 +125,8 @@ class Reader:
             event_callbacks=SubscriptionEventCallbacks(use_default_callbacks=False),
         )
         self._subscriptions.append((topic, subscription, limit))
+        if not batched:
+            self._unbatched.append(subscription)
 
     def every(self, period: float, callback: Callable[[], None]) -> None:
         """Call ``callback`` on the reader's thread every ``period`` s of the monotonic clock (before :meth:`start`),
@@ -149,6 +161,7 @@ class Reader:
     def _run(self) -> None:
         context = self._node.context
         wait_set = _rclpy.WaitSet(len(self._subscriptions), 0, 0, 0, 0, 0, context.handle)
+        rest_wait_set = _rclpy.WaitSet(len(self._unbatched), 0, 0, 0, 0, 0, context.handle)
         for task in self._periodic:
             task.due_ns = time.monotonic_ns() + task.period_ns
         try:
@@ -169,7 +182,7 @@ class Reader:
                     if batch:
                         self._handle(batch)
                     if self._min_interval_ns and not behind:
-                        self._rest(woke_ns + self._min_interval_ns)
+                        self._rest(woke_ns + self._min_interval_ns, rest_wait_set)
                 self._run_due()
         except Exception as err:  # noqa: BLE001 - any failure ends the thread and is raised by check()
             self.failure = err
@@ -181,13 +194,27 @@ class Reader:
         for task in self._periodic:
             task.run_if_due(time.monotonic_ns())
 
-    def _rest(self, until_ns: int) -> None:
-        """Sleep until ``until_ns`` (monotonic clock, ns) or stop(), running the periodic tasks that fall due."""
+    def _rest(self, until_ns: int, wait_set: Any) -> None:
+        """Sleep until ``until_ns`` (monotonic clock, ns), stop() or a message of an unbatched topic (waited for on
+        ``wait_set``), running the periodic tasks that fall due."""
         while (now_ns := time.monotonic_ns()) < until_ns:
             due_ns = min([until_ns] + [task.due_ns for task in self._periodic])
-            if self._stopping.wait(max(0, due_ns - now_ns) / 1e9):
+            if self._unbatched:
+                # a stop is seen within STOP_POLL_NS, as in the thread's waits for messages
+                timeout_ns = max(0, min(due_ns - now_ns, STOP_POLL_NS))
+                if self._message_ends_rest(wait_set, timeout_ns) or self._stopping.is_set():
+                    return
+            elif self._stopping.wait(max(0, due_ns - now_ns) / 1e9):
                 return
             self._run_due()
+
+    def _message_ends_rest(self, wait_set: Any, timeout_ns: int) -> bool:
+        """Wait up to ``timeout_ns`` on ``wait_set`` for a message of an unbatched topic; whether one came."""
+        wait_set.clear_entities()
+        for subscription in self._unbatched:
+            wait_set.add_subscription(subscription.handle)
+        wait_set.wait(timeout_ns)
+        return bool(wait_set.get_ready_entities("subscription"))
 
     def _wait_ns(self) -> int:
         """How long the next wait may last (ns): until the next periodic task is due, at most STOP_POLL_NS."""

@@ -38,6 +38,10 @@ HEARTBEATS_KEPT = 100
 # client's CPU 40-44 -> 17-20 % of a core, the rig 25.1 -> 29.2 sim s/s (medians). What the client holds is
 # then up to this much wall time old (a fast sim's clock 0.1-0.2 s of sim time).
 FAST_MODE_READ_INTERVAL = 0.005
+# A wait (wait_for) looks at its condition again as soon as the reader keeps messages or a service answers, and
+# at least this often (s) for anything else it may look at (the ROS graph, a node's process). It slept this long
+# between looks before: a service call took 5.2 ms, of which the answer needed 0.3.
+WAIT_POLL = 0.005
 
 
 def stamp_seconds(stamp: Stamp) -> float:
@@ -125,6 +129,9 @@ class RigClient:
         )
 
         self._lock = threading.Lock()
+        # bumped when the reader keeps messages or a service answers: a wait looks again at once
+        self._news = threading.Condition()
+        self._news_count = 0
         self.states = KeptMessages(RigState)
         self.state_arrivals: list[float] = []  # time.monotonic() at which each state arrived
         self.diagnostics: list = []
@@ -175,8 +182,8 @@ class RigClient:
         ):
             if topic == names.RIG_STATE:  # every state waiting, each wake-up: the newest kept is the newest received
                 self._reader.subscribe(msg_type, topic, qos, raw=True, limit=None)
-            else:
-                self._reader.subscribe(msg_type, topic, qos)
+            else:  # low-rate topics, but /clock: one ends the reader's rest (a wait for a report sees it at once)
+                self._reader.subscribe(msg_type, topic, qos, batched=topic == names.CLOCK)
             if store is not None:
                 self._stores[topic] = store
         self._reader.start()
@@ -204,6 +211,13 @@ class RigClient:
                     self.state_arrivals.extend([arrived] * len(messages))
                 if topic in self._publication_times:
                     self._publication_times[topic].extend(info["source_timestamp"] * 1e-9 for _, info in taken)
+        self._tell_news()
+
+    def _tell_news(self, *_: object) -> None:
+        """Wake the waits (:meth:`wait_for`): something they may look at has changed."""
+        with self._news:
+            self._news_count += 1
+            self._news.notify_all()
 
     def sim_clock(self) -> tuple[float, float] | None:
         """``(time.monotonic(), sim time)`` of the newest /clock received (None before one came, in realtime mode,
@@ -223,13 +237,21 @@ class RigClient:
         timeout: float = DEFAULT_TIMEOUT,
         what: str = "condition",
     ) -> None:
-        """Poll ``predicate`` until true; TimeoutError naming ``what`` after ``timeout`` s of wall time."""
+        """Until ``predicate`` is true, looked at again whenever the reader keeps messages or a service answers,
+        and every WAIT_POLL s; TimeoutError naming ``what`` after ``timeout`` s of wall time."""
         deadline = time.monotonic() + timeout
-        while not predicate():
+        while True:
+            with self._news:
+                seen = self._news_count
+            if predicate():
+                return
             self._reader.check()  # a reader that failed takes nothing more: say so, not time out
-            if time.monotonic() > deadline:
+            left = deadline - time.monotonic()
+            if left < 0:
                 raise TimeoutError(f"no {what} within {timeout:g} s")
-            time.sleep(0.005)
+            with self._news:
+                if self._news_count == seen:  # nothing new since the look: wait for news
+                    self._news.wait(min(WAIT_POLL, left))
 
     def wait_for_state(
         self, predicate: Callable[[object], bool], timeout: float = DEFAULT_TIMEOUT, what: str = "state", after: int = 0
@@ -415,6 +437,7 @@ class RigClient:
         if not client.wait_for_service(timeout_sec=timeout):
             raise TimeoutError(f"service {service} not available within {timeout:g} s")
         future = client.call_async(request)
+        future.add_done_callback(self._tell_news)
         self.wait_for(future.done, timeout, f"answer from {service}")
         return future.result()
 
