@@ -133,6 +133,11 @@ def test_bench_monitors_fast_run_times_the_models_extension_and_counts_its_costs
     assert run["recorded_states"] == run["ticks"] > offline / 0.01
     assert set(run["cpu_us_per_tick"]) == {"sim", "monitor", "client"}
     assert all(cost > 0 for cost in run["cpu_us_per_tick"].values())
+    # each node's own threads are named at the OS level (its main thread bears the process's name)
+    assert {"sim-stepper", "sim-spin", "dds"} <= set(run["thread_cpu_us_per_tick"]["sim"])
+    assert {"intake", "monitor-spin", "dds"} <= set(run["thread_cpu_us_per_tick"]["monitor"])
+    stepping = run["thread_cpu_us_per_tick"]["sim"]["sim-stepper"]
+    assert stepping == max(run["thread_cpu_us_per_tick"]["sim"].values()) <= run["cpu_us_per_tick"]["sim"] * 1.05
     assert run["sim_event_thread_wakes_per_tick"] > 0  # its writers' timers run there: the thread was found
     assert run["steady_sim_seconds_per_wall_second"] > 0
     assert isinstance(run["udp_receive_buffer_drops"], int) and run["udp_receive_buffer_drops"] >= 0  # a count

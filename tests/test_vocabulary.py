@@ -4,6 +4,7 @@ import dataclasses
 import math
 import os
 import re
+import threading
 from pathlib import Path
 
 import pytest
@@ -100,3 +101,26 @@ def test_the_readme_fault_table_is_the_fault_table():
 def test_outcomes_and_activities_are_the_message_constants():
     assert constants("ExtensionReport") == {o.name: o.value for o in outcomes.Outcome}
     assert constants("SimHeartbeat") == {a.name: a.value for a in outcomes.Activity}
+
+
+@pytest.mark.parametrize(
+    "name, os_name",
+    [
+        ("freefall-sim-stepper", "sim-stepper"),
+        ("freefall_monitor-spin", "monitor-spin"),
+        ("freefall-inprocess-executor", "inprocess-execu"),  # Linux keeps 15 bytes
+        ("bench-clock", "bench-clock"),
+    ],
+)
+def test_a_rig_thread_bears_its_name_at_the_os_level_without_the_rigs_prefix(name, os_name):
+    from freefall_common.threads import NamedThread, os_thread_name
+
+    assert os_thread_name(name) == os_name
+    seen: list[str] = []
+    thread = NamedThread(
+        target=lambda: seen.append(Path(f"/proc/self/task/{threading.get_native_id()}/comm").read_text().strip()),
+        name=name,
+    )
+    thread.start()
+    thread.join()
+    assert seen == [os_name]

@@ -37,6 +37,7 @@ from rclpy.qos import QoSProfile
 from rclpy.subscription import Subscription
 
 from freefall_common.ros import publishers_matched, take_waiting
+from freefall_common.threads import NamedThread
 
 # Per topic and wake-up, at most this many messages: the other topics get their turn while the reader catches up.
 TAKE_LIMIT = 100
@@ -100,7 +101,7 @@ class Reader:
         self.wake_ups = 0  # wake-ups that found a message
         self._running = threading.Event()
         self._stopping = threading.Event()  # set by stop(): ends a rest at once
-        self._thread = threading.Thread(target=self._run, name=name, daemon=True)
+        self._thread = NamedThread(target=self._run, name=name, daemon=True)
 
     def subscribe(
         self,

@@ -24,6 +24,7 @@ from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 from rclpy.subscription import Subscription
 
 from freefall_common.stamps import split
+from freefall_common.threads import NamedThread
 
 # Results kept for late joiners (the report): reliable, transient-local, the last one.
 LATCHED = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.TRANSIENT_LOCAL)
@@ -260,7 +261,7 @@ def run_node(
             except BaseException as err:  # noqa: BLE001 - raised again in the main thread below
                 failures.append(err)
 
-        spinner = threading.Thread(target=spin, name=f"{label}-spin")
+        spinner = NamedThread(target=spin, name=f"{label}-spin")
         spinner.start()  # returns at once if a signal came while the node was built
         try:
             while spinner.is_alive():

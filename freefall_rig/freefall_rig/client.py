@@ -19,6 +19,7 @@ from typing import TYPE_CHECKING, overload
 from freefall_common import names
 from freefall_common.flight import FIELD_NAMES, FlightConditionError
 from freefall_common.stamps import Stamp, seconds
+from freefall_common.threads import NamedThread
 
 if TYPE_CHECKING:
     from rclpy.client import Client
@@ -194,7 +195,7 @@ class RigClient:
         self._service_clients: dict[tuple[type, str], Client] = {}
         self._spinning = threading.Event()
         self._spinning.set()
-        self._thread = threading.Thread(target=self._spin, name="freefall-client", daemon=True)
+        self._thread = NamedThread(target=self._spin, name="freefall-client", daemon=True)
         self._thread.start()
 
     def _keep(self, batch: Batch) -> None:

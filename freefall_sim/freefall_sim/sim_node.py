@@ -63,6 +63,7 @@ from freefall_common.ros import (
     unknown_parameter,
 )
 from freefall_common.stamps import seconds
+from freefall_common.threads import NamedThread
 from freefall_interfaces.msg import (
     FaultCommand,
     GearIndication,
@@ -440,7 +441,7 @@ class SimNode(Node):
         if self.mode != names.LOCKSTEP:
             if self._thread is not None:
                 self._thread.join(timeout=5.0)
-            self._thread = threading.Thread(target=self._run, name="freefall-sim-stepper", daemon=True)
+            self._thread = NamedThread(target=self._run, name="freefall-sim-stepper", daemon=True)
             self._thread.start()
 
     def _run(self) -> None:

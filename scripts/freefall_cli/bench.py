@@ -9,6 +9,7 @@ from __future__ import annotations
 import argparse
 import contextlib
 import json
+import os
 import statistics
 import subprocess
 import sys
@@ -527,6 +528,9 @@ def bench_monitor(repeat: int) -> dict:
         f"sim's DDS event thread woke {fast['sim_event_thread_wakes_per_tick']:.2f} times a tick; UDP datagrams "
         f"dropped for a full receive buffer meanwhile (the whole machine's): {fast['udp_receive_buffer_drops']}"
     )
+    for name, threads in fast["thread_cpu_us_per_tick"].items():
+        shares = ", ".join(f"{thread} {us:.0f}" for thread, us in threads.items() if us >= 0.5)
+        print(f"    {name}'s threads, CPU per tick (us): {shares}")
     stalled = _fast_beside_stopped_reader()
     print(
         f"  beside a reader of the tick topics that stops taking (SIGSTOP, as a tool held in a debugger): "
@@ -769,6 +773,9 @@ def _fast_cost_per_tick(rig: Rig) -> dict:
     def cpu() -> dict[str, float]:
         return {name: sum(process.cpu_times()[:2]) for name, process in processes.items()}
 
+    def thread_cpu() -> dict[str, dict[str, float]]:  # s of CPU by OS thread name (the rig names its own)
+        return {name: _cpu_by_thread(process.pid) for name, process in processes.items() if name != "client"}
+
     def event_thread_wakes() -> int:  # voluntary context switches of the sim's dds.ev.* threads
         total, tasks = 0, f"/proc/{pids['sim']}/task"
         for tid in os.listdir(tasks):
@@ -782,16 +789,41 @@ def _fast_cost_per_tick(rig: Rig) -> dict:
             header, values = [line.split() for line in snmp if line.startswith("Udp:")][:2]
         return int(values[header.index("RcvbufErrors")])
 
-    before, wakes_before, drops_before, sim_before = cpu(), event_thread_wakes(), receive_buffer_drops(), rig.sim_now()
+    before, threads_before = cpu(), thread_cpu()
+    wakes_before, drops_before, sim_before = event_thread_wakes(), receive_buffer_drops(), rig.sim_now()
     time.sleep(COST_WINDOW)
-    after, wakes_after, drops_after, sim_after = cpu(), event_thread_wakes(), receive_buffer_drops(), rig.sim_now()
+    after, threads_after = cpu(), thread_cpu()
+    wakes_after, drops_after, sim_after = event_thread_wakes(), receive_buffer_drops(), rig.sim_now()
     ticks = (sim_after - sim_before) / TICK_PERIOD
     return {
         "cpu_us_per_tick": {name: (after[name] - before[name]) / ticks * 1e6 for name in processes},
+        "thread_cpu_us_per_tick": {
+            name: {
+                thread: (spent - threads_before[name].get(thread, 0.0)) / ticks * 1e6
+                for thread, spent in sorted(threads_after[name].items(), key=lambda item: -item[1])
+            }
+            for name in threads_after
+        },
         "sim_event_thread_wakes_per_tick": (wakes_after - wakes_before) / ticks,
         "udp_receive_buffer_drops": drops_after - drops_before,
         "steady_sim_seconds_per_wall_second": (sim_after - sim_before) / COST_WINDOW,
     }
+
+
+def _cpu_by_thread(pid: int) -> dict[str, float]:
+    """CPU time (s, user and system) of process ``pid``'s live threads by OS name: the rig's own threads by what
+    they do (freefall_common.threads), Fast DDS's together as ``dds``, the main thread as the process."""
+    ticks_per_s = os.sysconf("SC_CLK_TCK")
+    spent: dict[str, float] = {}
+    for tid in os.listdir(f"/proc/{pid}/task"):
+        try:
+            with open(f"/proc/{pid}/task/{tid}/comm") as comm, open(f"/proc/{pid}/task/{tid}/stat") as stat:
+                name, fields = comm.read().strip(), stat.read().rsplit(")", 1)[1].split()
+        except FileNotFoundError:  # the thread ended meanwhile
+            continue
+        group = "dds" if name.startswith("dds.") else name
+        spent[group] = spent.get(group, 0.0) + (int(fields[11]) + int(fields[12])) / ticks_per_s  # utime, stime
+    return spent
 
 
 def bench_sweep(count: int, repeat: int) -> dict:
