@@ -74,9 +74,18 @@ def test_a_fast_mode_recording_is_one_bag_in_sim_time_from_the_first_tick(rig_fa
     from freefall_common import names
     from freefall_monitor.reading import read_messages
 
+    def monitor_diagnostics(messages: list) -> list:
+        return [msg for msg in messages if any(status.hardware_id == names.MONITOR_NODE for status in msg.status)]
+
     rig = rig_factory("fast")
     rig.release()
     rig.wait_report()
+    # the monitor's diagnostics come once a second of wall time (and at a change): one after the states began
+    rig.client.wait_for(
+        lambda: any(stamp_seconds(m.header.stamp) > 0 for m in monitor_diagnostics(list(rig.client.diagnostics))),
+        10,
+        "the monitor's diagnostics of a running sim",
+    )
     bag = rig.bag
     rig.stop()
     logged = [(log_ns, msg) for _, log_ns, msg in read_messages(bag, {names.RIG_STATE})]
@@ -86,6 +95,11 @@ def test_a_fast_mode_recording_is_one_bag_in_sim_time_from_the_first_tick(rig_fa
     assert ticks == list(range(1, len(states) + 1))  # and every tick after it is there, once
     # each state logged at its own tick's sim time, however far the monitor trailed the sim
     assert max(abs(log_ns * 1e-9 - stamp_seconds(msg.header.stamp)) for log_ns, msg in logged) < 1e-6
+    # and the monitor's own diagnostics stamped as they are logged: at the newest state it had handled, not at its
+    # ROS clock (set from /clock only when its executor wakes, and then ahead of the states it has handled)
+    own = [(log_ns, msg) for _, log_ns, msg in read_messages(bag, {names.DIAGNOSTICS}) if log_ns >= logged[0][0]]
+    own = [(log_ns, msg) for log_ns, msg in own if monitor_diagnostics([msg])]
+    assert own and max(abs(log_ns * 1e-9 - stamp_seconds(msg.header.stamp)) for log_ns, msg in own) < 1e-6
     simulated = stamp_seconds(states[-1].header.stamp)
     info = yaml.safe_load((bag / "metadata.yaml").read_text())["rosbag2_bagfile_information"]
     assert info["duration"]["nanoseconds"] * 1e-9 == pytest.approx(simulated, abs=TICK)  # log times are sim time

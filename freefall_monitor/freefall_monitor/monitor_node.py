@@ -94,9 +94,12 @@ INFINITE_NS = 9_223_372_036_854_775_807  # rmw's infinite duration
 # fast_max_lead (at most half the writers' depth) of this monitor, so its backlog stays below either depth.
 SUBSCRIPTION_DEPTH = 10_000
 # The executor (services, and rclpy's own /clock reader under sim time) wakes at most this often (s): /clock comes
-# once a tick, 1-3 kHz in fast mode, and each wake-up cost 0.1-0.2 ms of Python; its reader keeps only the newest,
-# and the services can wait this long.
-EXECUTOR_WAKE_INTERVAL = 0.005
+# once a tick, several kHz in fast mode, and each wake-up costs ~0.4 ms of Python (rclpy rebuilds its wait set);
+# its reader keeps only the newest, and the services can wait this long. Nothing here reads the ROS clock under
+# sim time but the diagnostics' stamp before the first state (the states tell the sim's time). A fast rig
+# running on with the monitor recording, the executor's thread per tick (bench monitor), 3 runs each: 10.1-15.7
+# us at 5 ms, 3.1-3.6 at 20 ms (the monitor 123-138 -> 110-123 us a tick).
+EXECUTOR_WAKE_INTERVAL = 0.02
 # The intake wakes at most this often (s) and takes what came meanwhile in one batch (it does not rest while it is
 # behind): each wake-up costs 0.1-0.2 ms of CPU however few messages it takes, and a realtime sim sends its tick's
 # two messages 100 times a second. A lock event, a report or an indication change comes up to this long after
@@ -442,8 +445,16 @@ class MonitorNode(Node):
             values=[KeyValue(key=k, value=v) for k, v in limits_status_values(self.monitor.limits).items()],
         )
         array = DiagnosticArray(status=[watchdog, recording, limits])
-        array.header.stamp = self.get_clock().now().to_msg()
+        array.header.stamp = self._stamp_now()
         self._publish(self._diag_pub, names.DIAGNOSTICS, array)
+
+    def _stamp_now(self) -> Time:
+        """The time now: the ROS clock, except under sim time once a state came: the newest state's stamp (the ROS
+        clock, set by rclpy's /clock reader when the executor wakes, is then up to EXECUTOR_WAKE_INTERVAL of
+        wall time old: a second of a fast sim's time)."""
+        if self._sim_time and self._state_time_ns is not None:
+            return Time(sec=self._state_time_ns // 1_000_000_000, nanosec=self._state_time_ns % 1_000_000_000)
+        return self.get_clock().now().to_msg()
 
     def destroy_node(self) -> None:
         """Stop the intake, judge and record what it received and had not taken yet (a fast sim, stopped first, is
