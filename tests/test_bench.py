@@ -119,6 +119,26 @@ def test_bench_nodes_lone_fast_sim_times_the_models_extension(node_process, ros_
     assert 0 < run["wall_s"] <= run["client_wall_s"]
 
 
+def test_bench_nodes_lockstep_calls_step_the_sim_a_tick_each(node_process, ros_domain):
+    """Each timed step call of the lockstep figure is one tick of the sim (its states say so), and its baseline
+    calls a service of the same node."""
+    from freefall_cli.bench import _lockstep_calls
+    from freefall_common import names
+    from freefall_rig.client import RigClient, stamp_seconds
+    from freefall_rig.launching import node_executable
+
+    node_process([node_executable(*names.EXECUTABLES["sim"]), "--ros-args", "-p", "mode:=lockstep"], name="sim")
+    client = RigClient(ros_domain, name="bench_client")
+    try:
+        run = _lockstep_calls(client, 20)
+        client.wait_for(lambda: client.state_count() == 21, 10, "a state for every step")  # with the first
+        stamps = [round(stamp_seconds(state.header.stamp) / 0.01) for state in client.states]
+    finally:
+        client.close()
+    assert stamps == list(range(1, 22))
+    assert run["calls"] == 20 and run["step_ms"] > 0 and run["get_parameters_ms"] > 0
+
+
 def test_bench_monitors_fast_run_times_the_models_extension_and_counts_its_costs():
     """The fast run with the monitor recording: the simulated time is the offline model's nominal extension,
     the bag holds every tick, and the costs per tick of the rig running on name each of its processes (their

@@ -205,7 +205,8 @@ def _start_sim(mode: str, lease: DomainLease, log_dir: Path) -> tuple[NodeProces
         log_path=log_dir / f"sim_{mode}.log",
     ).start()
     client = RigClient(lease.domain_id, name="bench_client", clock=True)  # the lone fast extension is timed by /clock
-    client.wait_for_sim(timeout=30)
+    if mode != "lockstep":  # a lockstep sim publishes a state only when stepped
+        client.wait_for_sim(timeout=30)
     return proc, client
 
 
@@ -321,6 +322,29 @@ def _lone_fast_extension(client: RigClient) -> dict:
     }
 
 
+def _lockstep_calls(client: RigClient, count: int) -> dict:
+    """A lockstep sim stepped one tick a call, ``count`` calls: the median wall time of a step call (ms), and of a
+    call of the same node's get_parameters service (rclpy's service round trip, no tick) as its baseline."""
+    import time
+
+    from rcl_interfaces.srv import GetParameters
+
+    from freefall_common import names
+
+    def timed(call: Callable[[], object]) -> float:
+        began = time.perf_counter()
+        call()
+        return (time.perf_counter() - began) * 1e3
+
+    service = f"/{names.SIM_NODE}/get_parameters"
+    request = GetParameters.Request(names=["publish_rate"])
+    client.step(1)  # the first waits for the service to be matched
+    client.call(GetParameters, service, request)
+    steps = [timed(lambda: client.step(1)) for _ in range(count)]
+    calls = [timed(lambda: client.call(GetParameters, service, request)) for _ in range(count)]
+    return {"step_ms": statistics.median(steps), "get_parameters_ms": statistics.median(calls), "calls": count}
+
+
 def bench_node(repeat: int) -> dict:
     """freefall_sim at 100 Hz: realtime tick lateness, CPU share, command-to-effect latency (and the same
     measured against a node that answers at once: rclpy's floor); fast-mode speed."""
@@ -379,9 +403,15 @@ def bench_node(repeat: int) -> dict:
         finally:
             client.close()
             proc.stop()
+        proc, client = _start_sim("lockstep", lease, log_dir)
+        try:
+            lockstep = _lockstep_calls(client, 100 * max(repeat, 3))
+        finally:
+            client.close()
+            proc.stop()
     simulated, wall = fast["simulated_s"], fast["wall_s"]
     transport = _transport_floor(1, repeat)
-    figures.update(realtime=realtime, fast=fast, transport_floor=transport)
+    figures.update(realtime=realtime, fast=fast, lockstep=lockstep, transport_floor=transport)
     scheduling = f"SCHED_FIFO {priority:.0f}" if priority else "normal scheduling"
     print(
         f"realtime: tick lateness median {median_late:.3f} ms, p99 {p99_late:.3f} ms, {overruns:.0f} overruns "
@@ -411,6 +441,11 @@ def bench_node(repeat: int) -> dict:
         f"baseline: the same messages a tick, encoded beforehand, from a bare publisher to 1 bare reader process "
         f"(rclpy and Fast DDS only, as to the client): {transport['sim_seconds_per_wall_second']:.1f} sim s per wall "
         f"s (sim / floor = {fast['sim_seconds_per_wall_second'] / transport['sim_seconds_per_wall_second']:.2f})"
+    )
+    step, call = lockstep["step_ms"], lockstep["get_parameters_ms"]
+    print(
+        f"lockstep: a one-tick step call takes {step:.2f} ms (median of {lockstep['calls']}; {1e3 / step:.0f} "
+        f"steps/s); baseline: the node's get_parameters service {call:.2f} ms (step / baseline = {step / call:.2f})"
     )
     figures["targets"] = {
         "lateness_p99_ms": judged("tick lateness p99", p99_late, 1.0, at_least=False, unit=" ms"),
