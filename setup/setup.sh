@@ -7,7 +7,8 @@
 #   setup/setup.sh            set up (quiet when everything is up to date)
 #   setup/setup.sh --relock   re-resolve requirements.txt into constraints.txt (then set up)
 #
-# Environment: FREEFALL_PYTHON (interpreter for the venv, default python3),
+# Environment: FREEFALL_PYTHON (interpreter for the venv, default python3; set, it makes a venv of another
+#              interpreter anew),
 #              FREEFALL_CONSTRAINTS (pin file, default setup/constraints.txt).
 set -uo pipefail
 
@@ -64,7 +65,13 @@ hash_inputs() {
     ! -path '*/__pycache__/*' ! -name '*.pyc' -print0 | sort -z | xargs -0 sha256sum; } | hash_of)
 }
 hash_inputs
-if [ "${1:-}" != "--relock" ] && [ -x "$venv/bin/python" ] && [ "$(cat "$ready" 2>/dev/null)" = "$src_hash" ]; then
+# FREEFALL_PYTHON names another interpreter than the venv's (the one asked for when it was made, kept beside it):
+# the venv is made anew from it. Unset, the venv stays whatever python3 is on PATH in this shell.
+other_python_asked() {
+  [ -n "${FREEFALL_PYTHON:-}" ] && [ "$(cat "$venv/.freefall-python" 2>/dev/null)" != "$FREEFALL_PYTHON" ]
+}
+if [ "${1:-}" != "--relock" ] && [ -x "$venv/bin/python" ] && [ "$(cat "$ready" 2>/dev/null)" = "$src_hash" ] &&
+  ! other_python_asked; then
   exit 0
 fi
 
@@ -106,10 +113,12 @@ fi
 
 # --- 2. venv --------------------------------------------------------------------------------
 stepno=2
-if [ ! -x "$venv/bin/python" ] || [ "$("$venv/bin/python" -c 'import sys; print("%d.%d" % sys.version_info[:2])' 2>/dev/null)" != "$pyver" ]; then
+if [ ! -x "$venv/bin/python" ] || [ "$("$venv/bin/python" -c 'import sys; print("%d.%d" % sys.version_info[:2])' 2>/dev/null)" != "$pyver" ] ||
+  other_python_asked; then
   rm -rf "$venv"
   run "create venv" "'$python -m venv' must work (Debian: apt install python3-venv); then run setup again." \
     "$python" -m venv "$venv"
+  printf '%s\n' "$python" > "$venv/.freefall-python"
 fi
 # The venv holds the package.xml of every ROS package it installed: keep colcon and rosdep from crawling it.
 touch "$venv/COLCON_IGNORE"

@@ -67,3 +67,31 @@ def test_missing_build_tools_are_named_with_their_apt_packages(tmp_path):
     assert "a C++ compiler (apt install g++)" in result.stderr
     assert "venv" not in result.stderr.split("what to do:")[1]  # what is there is not named
     assert not (root / ".venv").exists()
+
+
+def test_freefall_python_naming_another_interpreter_makes_the_venv_anew_and_unset_keeps_it(tmp_path):
+    root = sandbox(tmp_path, "numpy\n", "numpy==2.0.0\n")
+    pythons = []
+    for name in ("python_a", "python_b"):  # two names of an interpreter, as two interpreters would be
+        wrapper = tmp_path / name
+        wrapper.write_text(f'#!/bin/sh\nexec "{shutil.which("python3")}" "$@"\n')
+        wrapper.chmod(0o755)
+        pythons.append(str(wrapper))
+    venv = root / ".venv"
+
+    def setup(python: str | None) -> None:  # stops at the pins (missing), past the venv
+        env = {"FREEFALL_CONSTRAINTS": str(tmp_path / "no-pins.txt")}
+        result = run(root, "setup/setup.sh", **env, **({"FREEFALL_PYTHON": python} if python else {}))
+        assert "step 3/8 'install Python packages' FAILED" in result.stderr, result.stderr
+
+    setup(pythons[0])
+    assert (venv / ".freefall-python").read_text().strip() == pythons[0]
+    (venv / "mark").touch()
+    setup(pythons[0])  # the same interpreter: the venv stays
+    assert (venv / "mark").exists()
+    setup(pythons[1])  # another: made anew from it
+    assert not (venv / "mark").exists()
+    assert (venv / ".freefall-python").read_text().strip() == pythons[1]
+    (venv / "mark").touch()
+    setup(None)  # none asked for: the venv stays what it is
+    assert (venv / "mark").exists()
