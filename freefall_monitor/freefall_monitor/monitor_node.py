@@ -449,11 +449,12 @@ class MonitorNode(Node):
         self._publish(self._diag_pub, names.DIAGNOSTICS, array)
 
     def _stamp_now(self) -> Time:
-        """The time now: the ROS clock, except under sim time once a state came: the newest state's stamp (the ROS
-        clock, set by rclpy's /clock reader when the executor wakes, is then up to EXECUTOR_WAKE_INTERVAL of
-        wall time old: a second of a fast sim's time)."""
-        if self._sim_time and self._state_time_ns is not None:
-            return Time(sec=self._state_time_ns // 1_000_000_000, nanosec=self._state_time_ns % 1_000_000_000)
+        """The time now: the ROS clock, except under sim time once a state came: the last state's stamp, as the
+        indication's (the ROS clock, set by rclpy's /clock reader when the executor wakes, is then up to
+        EXECUTOR_WAKE_INTERVAL of wall time old: a second of a fast sim's time)."""
+        last = self.monitor.last_state
+        if self._sim_time and last is not None:
+            return ros_time(last.header.stamp)
         return self.get_clock().now().to_msg()
 
     def destroy_node(self) -> None:

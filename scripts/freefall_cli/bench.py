@@ -631,7 +631,6 @@ def _transport_floor(readers: int, repeat: int, ticks: int = FLOOR_TICKS) -> dic
     """The fast sim's per-tick messages from a bare publisher to ``readers`` bare reader processes
     (:mod:`freefall_cli.transport_floor`): the ticks per second rclpy and Fast DDS alone allow (median of
     ``repeat`` runs), and the sim seconds per wall second that makes at the default tick."""
-    import os
 
     from freefall_cli.transport_floor import TICK_PERIOD
     from freefall_rig.launching import NodeProcess, lease_domain
@@ -730,7 +729,6 @@ def _fast_beside_stopped_reader() -> dict:
     own (:mod:`freefall_cli.transport_floor`): the sim seconds per wall second over COST_WINDOW s while the reader
     takes, and again once it has been stopped (SIGSTOP) for STOPPED_READER_WAIT s. A stopped reader must cost the
     rig nothing: its writers drop what it cannot take and go on."""
-    import os
     import shutil
     import signal
     import tempfile
@@ -791,7 +789,6 @@ def _fast_cost_per_tick(rig: Rig) -> dict:
     writers' timers), and how many UDP datagrams this machine dropped meanwhile for want of room in a socket's
     receive buffer (Linux's RcvbufErrors, every process's: on a quiet machine, the rig's readers'), over
     COST_WINDOW s."""
-    import os
     import time
 
     import psutil
@@ -866,7 +863,6 @@ def bench_sweep(count: int, repeat: int) -> dict:
     Dask cluster of as many single-threaded worker processes on loopback (TCP, started with the dask command);
     local and Dask ``repeat`` times each (local with no cluster running: an idle one takes 2-4 % of a core), and
     their medians compared."""
-    import os
     import time
 
     from freefall_studies.cluster import loopback_cluster
