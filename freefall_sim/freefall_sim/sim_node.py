@@ -112,6 +112,7 @@ HEARTBEAT_PERIOD = 0.1  # s of wall time
 # from a thread of its own, which trails a fast sim, and a stop cut the unsent tail (up to ~1.8 s of sim time
 # of /clock, in 2 of 28 test runs two at a time) off the monitor's bag.
 DELIVERY_TIMEOUT = 2.0
+STEPPING_THREAD = "freefall-sim-stepper"  # the thread that ticks (NamedThread: "sim-stepper" at the OS level)
 MARKER_PERIOD_NS = round(1e9 / MARKER_RATE)  # ns of the rig's clock between gear markers
 REAL_TIME_FACTOR = ("real_time_factor", 1.0, 0.01, 100.0, "1")  # name, default, range, unit (changes at run time)
 # SCHED_FIFO priority of the realtime stepping thread: above every normally scheduled process (a busy machine
@@ -441,7 +442,7 @@ class SimNode(Node):
         if self.mode != names.LOCKSTEP:
             if self._thread is not None:
                 self._thread.join(timeout=5.0)
-            self._thread = NamedThread(target=self._run, name="freefall-sim-stepper", daemon=True)
+            self._thread = NamedThread(target=self._run, name=STEPPING_THREAD, daemon=True)
             self._thread.start()
 
     def _run(self) -> None:

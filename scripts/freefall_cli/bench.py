@@ -467,6 +467,7 @@ def bench_monitor(repeat: int) -> dict:
     from rosbags.rosbag2 import StoragePlugin, Writer
 
     from freefall_cli.node import executable
+    from freefall_cli.transport_floor import TICK_PERIOD
     from freefall_common.gears import GEAR_IDS
     from freefall_common.names import RIG_STATE, TOPIC_TYPES
     from freefall_common.typestore import rig_typestore
@@ -554,6 +555,16 @@ def bench_monitor(repeat: int) -> dict:
         f"the sim had the release: {fast['resume_s'] * 1000:.0f} ms); "
         f"{fast['recorded_states']} states recorded of {fast['ticks']} ticks"
     )
+    spent = fast["extension_us_per_tick"]
+    ceiling = 1e6 * TICK_PERIOD / spent["stepper_on_cpu"] if spent["stepper_on_cpu"] > 0 else float("inf")
+    cores = sum(spent["cpu"].values()) / spent["wall"]
+    print(
+        f"  where the extension's wall time went, per tick: {spent['wall']:.0f} us; the sim's stepping thread "
+        f"(model, encoding, each sample's send) on a CPU {spent['stepper_on_cpu']:.0f} us (alone it ticks at "
+        f"most at {ceiling:.1f} sim s per wall s), waiting for a CPU {spent['stepper_waiting_for_cpu']:.0f} us; "
+        f"CPU: sim {spent['cpu']['sim']:.0f} us, monitor {spent['cpu']['monitor']:.0f} us, client "
+        f"{spent['cpu']['client']:.0f} us = {cores:.2f} of the machine's {os.cpu_count()} cores busy"
+    )
     start = statistics.median(run["rig_start_s"] for run in runs)
     print(f"  the rig's start (both nodes up, the monitor following the sim): {start:.2f} s (median of {repeat})")
     cost = fast["cpu_us_per_tick"]
@@ -564,8 +575,8 @@ def bench_monitor(repeat: int) -> dict:
         f"dropped for a full receive buffer meanwhile (the whole machine's): {fast['udp_receive_buffer_drops']}"
     )
     for name, threads in fast["thread_cpu_us_per_tick"].items():
-        shares = ", ".join(f"{thread} {us:.0f}" for thread, us in threads.items() if us >= 0.5)
-        print(f"    {name}'s threads, CPU per tick (us): {shares}")
+        by_thread = ", ".join(f"{thread} {us:.0f}" for thread, us in threads.items() if us >= 0.5)
+        print(f"    {name}'s threads, CPU per tick (us): {by_thread}")
     stalled = _fast_beside_stopped_reader()
     print(
         f"  beside a reader of the tick topics that stops taking (SIGSTOP, as a tool held in a debugger): "
@@ -669,9 +680,10 @@ def _transport_floor(readers: int, repeat: int, ticks: int = FLOOR_TICKS) -> dic
 def _fast_recording() -> dict:
     """Both nodes in fast mode, the monitor recording: one extension's sim seconds per wall second (held, once
     the monitor has judged the run-up: from the sim resuming with the release to the monitor's report; the
-    resume, in it, waits until the sim has the release), the costs per tick of the rig running on after it
-    (:func:`_fast_cost_per_tick`), how many of the sim's ticks the bag holds (every one, from the first tick to
-    the end), and how long the rig took to start (s). The bag is removed."""
+    resume, in it, waits until the sim has the release), where its wall time per tick went (:func:`_run_times`:
+    the sim's stepping thread on a CPU and waiting for one, and each process's CPU), the costs per tick of the
+    rig running on after it (:func:`_fast_cost_per_tick`), how many of the sim's ticks the bag holds (every one,
+    from the first tick to the end), and how long the rig took to start (s). The bag is removed."""
     import shutil
     import tempfile
     import time
@@ -679,10 +691,13 @@ def _fast_recording() -> dict:
 
     from freefall_cli.transport_floor import TICK_PERIOD
     from freefall_common.names import RIG_STATE
+    from freefall_common.threads import os_thread_name
     from freefall_monitor.reading import read_messages
     from freefall_rig.client import stamp_seconds
     from freefall_rig.rig import Rig
+    from freefall_sim.sim_node import STEPPING_THREAD
 
+    stepper = os_thread_name(STEPPING_THREAD)
     work = Path(tempfile.mkdtemp(prefix="freefall-bench-"))
     try:
         rig = Rig("fast", bag_dir=work / "bag")
@@ -696,23 +711,36 @@ def _fast_recording() -> dict:
             # would be timed as part of the extension
             rig.wait_monitor_time(released_at)
             rig.release(at=released_at)
+            pids = {**rig.node_pids, "client": os.getpid()}
+            cpu_before = {name: _run_times(pid)[0] for name, pid in pids.items()}  # around the stepper's window
+            stepper_before = _run_times(pids["sim"], stepper)
             began = time.monotonic()
             rig.resume()
             resumed = time.monotonic()
             report = rig.wait_report()
             wall = time.monotonic() - began
+            stepper_after = _run_times(pids["sim"], stepper)
+            cpu_after = {name: _run_times(pid)[0] for name, pid in pids.items()}
             locked_at = max(stamp_seconds(event.lock_time) for event in report.events)
             per_tick = _fast_cost_per_tick(rig)
         stamps = [stamp_seconds(m.header.stamp) for _, _, m in read_messages(work / "bag", {RIG_STATE})]
     finally:
         shutil.rmtree(work, ignore_errors=True)  # ~1.5 MB a run, left in /tmp before
     ticks = round((max(stamps) - min(stamps)) / TICK_PERIOD) + 1
+    us_per_tick = 1e6 * TICK_PERIOD / (locked_at - released_at)  # us per tick of the extension, from s
+    extension = {
+        "wall": wall * us_per_tick,
+        "stepper_on_cpu": (stepper_after[0] - stepper_before[0]) * us_per_tick,
+        "stepper_waiting_for_cpu": (stepper_after[1] - stepper_before[1]) * us_per_tick,
+        "cpu": {name: (cpu_after[name] - cpu_before[name]) * us_per_tick for name in pids},
+    }
     return {
         "simulated_s": locked_at - released_at,
         "wall_s": wall,
         "resume_s": resumed - began,
         "rig_start_s": start_s,
         "sim_seconds_per_wall_second": (locked_at - released_at) / wall,
+        "extension_us_per_tick": extension,
         "recorded_states": len(set(stamps)),
         "ticks": ticks,
         **per_tick,
@@ -840,6 +868,24 @@ def _fast_cost_per_tick(rig: Rig) -> dict:
         "udp_receive_buffer_drops": drops_after - drops_before,
         "steady_sim_seconds_per_wall_second": (sim_after - sim_before) / COST_WINDOW,
     }
+
+
+def _run_times(pid: int, thread: str | None = None) -> tuple[float, float]:
+    """(s on a CPU, s runnable and waiting for a CPU) of process ``pid``'s live threads, or of those named
+    ``thread`` only, from Linux's per-thread schedstat (ns resolution, where the CPU times of /proc's stat
+    count in 10 ms ticks: a fast extension lasts 0.2 s)."""
+    on_cpu = waiting = 0
+    for tid in os.listdir(f"/proc/{pid}/task"):
+        try:
+            with open(f"/proc/{pid}/task/{tid}/comm") as comm, open(f"/proc/{pid}/task/{tid}/schedstat") as stat:
+                if thread is not None and comm.read().strip() != thread:
+                    continue
+                running, queued = stat.read().split()[:2]
+        except FileNotFoundError:  # the thread ended meanwhile
+            continue
+        on_cpu += int(running)
+        waiting += int(queued)
+    return on_cpu * 1e-9, waiting * 1e-9
 
 
 def _cpu_by_thread(pid: int) -> dict[str, float]:
