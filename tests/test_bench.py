@@ -161,14 +161,15 @@ def test_bench_monitors_fast_run_times_the_models_extension_and_counts_its_costs
     assert stepping == max(run["thread_cpu_us_per_tick"]["sim"].values()) <= run["cpu_us_per_tick"]["sim"] * 1.05
     assert run["sim_event_thread_wakes_per_tick"] > 0  # its writers' timers run there: the thread was found
     # the extension's wall time per tick, and where it went: one thread is on a CPU or waiting for one at most
-    # all the wall time, and within its process; the three processes at most on every core all the time
+    # all the wall time, and within its process; the three processes at most on every core all the time (5 %
+    # more: the counts are read just after the wall time is, and a busy machine can delay the reads)
     spent = run["extension_us_per_tick"]
     assert spent["wall"] == pytest.approx(1e4 / run["sim_seconds_per_wall_second"])  # us per 10 ms tick
     assert spent["stepper_on_cpu"] > 0 and spent["stepper_waiting_for_cpu"] >= 0
-    assert spent["stepper_on_cpu"] + spent["stepper_waiting_for_cpu"] <= spent["wall"] * 1.01
+    assert spent["stepper_on_cpu"] + spent["stepper_waiting_for_cpu"] <= spent["wall"] * 1.05
     assert spent["stepper_on_cpu"] <= spent["cpu"]["sim"]
     assert all(cost > 0 for cost in spent["cpu"].values())
-    assert sum(spent["cpu"].values()) <= spent["wall"] * os.cpu_count() * 1.01
+    assert sum(spent["cpu"].values()) <= spent["wall"] * os.cpu_count() * 1.05
     assert run["steady_sim_seconds_per_wall_second"] > 0
     assert isinstance(run["udp_receive_buffer_drops"], int) and run["udp_receive_buffer_drops"] >= 0  # a count
     assert not [p for p in psutil.Process().children(recursive=True) if "_node" in " ".join(p.cmdline())]
