@@ -142,8 +142,9 @@ def test_bench_nodes_lockstep_calls_step_the_sim_a_tick_each(node_process, ros_d
 
 def test_bench_monitors_fast_run_times_the_models_extension_and_counts_its_costs():
     """The fast run with the monitor recording: the simulated time is the offline model's nominal extension,
-    the bag holds every tick, and the costs per tick of the rig running on name each of its processes (their
-    pids from the rig) and the sim's DDS event thread."""
+    the bag holds every tick, the extension's wall time per tick is split as a scheduler can split it, and the
+    costs per tick of the rig running on name each of its processes (their pids from the rig) and the sim's DDS
+    event thread."""
     import psutil
 
     from freefall_cli.bench import _fast_recording
