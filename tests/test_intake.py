@@ -222,6 +222,37 @@ def test_a_message_of_an_unbatched_topic_ends_a_rest_at_once_and_a_stop_still_do
     assert stopped_in < 5.0, f"stop() took {stopped_in:.1f} s"
 
 
+def test_a_topic_unsubscribed_from_a_running_reader_is_sent_nothing_more_and_the_others_go_on(nodes):
+    """The rig's client drops its state reader so, once it has the first state: the sim's writer then has no
+    reader in this process to send each tick to."""
+    listener, talker = nodes
+    texts: list[tuple[str, str]] = []
+
+    def keep(batch: Batch) -> None:
+        texts.extend((topic, deserialize_message(data, String).data) for topic, taken in batch for data, _ in taken)
+
+    reader = Reader(listener, keep)
+    (dropped, _), (kept, _) = TOPICS
+    reader.subscribe(String, dropped, 10, raw=True)
+    reader.subscribe(String, kept, 10, raw=True)
+    publishers = {topic: talker.create_publisher(String, topic, 10) for topic, _ in TOPICS}
+    wait_until(lambda: all(p.get_subscription_count() for p in publishers.values()), "match")
+    reader.start()
+    try:
+        publishers[dropped].publish(String(data="before"))
+        wait_until(lambda: texts, "the message before the drop")
+        done = reader.unsubscribe(dropped)
+        wait_until(done.is_set, "the drop")  # on the reader's thread, before its next wait
+        wait_until(lambda: publishers[dropped].get_subscription_count() == 0, "the writer to lose its reader")
+        publishers[dropped].publish(String(data="after"))
+        publishers[kept].publish(String(data="still"))
+        wait_until(lambda: len(texts) == 2, "the other topic's message")
+        time.sleep(0.2)
+    finally:
+        reader.stop()
+    assert texts == [(dropped, "before"), (kept, "still")]
+
+
 def test_periodic_work_runs_on_the_intakes_thread_under_its_lock_with_no_message_coming(nodes):
     listener, _ = nodes
     lock = threading.RLock()

@@ -97,6 +97,7 @@ class Reader:
         self._subscriptions: list[tuple[str, Subscription, int | None]] = []  # (topic, subscription, take limit)
         self._unbatched: list[Subscription] = []  # whose messages end a rest
         self._periodic: list[_Periodic] = []
+        self._dropping: dict[str, threading.Event] = {}  # topics to stop reading, each set once dropped
         self.failure: Exception | None = None  # what ended the thread, for the owner to raise
         self.wake_ups = 0  # wake-ups that found a message
         self._running = threading.Event()
@@ -128,6 +129,26 @@ class Reader:
         self._subscriptions.append((topic, subscription, limit))
         if not batched:
             self._unbatched.append(subscription)
+
+    def unsubscribe(self, topic: str) -> threading.Event:
+        """Stop reading ``topic``: its subscription is destroyed on the reader's thread before its next wait (at
+        once when the thread does not run), so that its publishers send this process nothing more; the event
+        returned is set then."""
+        dropped = self._dropping.setdefault(topic, threading.Event())
+        if not self._thread.is_alive():
+            self._drop()
+        return dropped
+
+    def _drop(self) -> None:
+        """Destroy the subscriptions :meth:`unsubscribe` asked to drop, and say so."""
+        for topic, dropped in list(self._dropping.items()):
+            for entry in [e for e in self._subscriptions if e[0] == topic]:
+                self._subscriptions.remove(entry)
+                if entry[1] in self._unbatched:
+                    self._unbatched.remove(entry[1])
+                self._node.destroy_subscription(entry[1])
+            del self._dropping[topic]
+            dropped.set()
 
     def every(self, period: float, callback: Callable[[], None]) -> None:
         """Call ``callback`` on the reader's thread every ``period`` s of the monotonic clock (before :meth:`start`),
@@ -167,6 +188,8 @@ class Reader:
             task.due_ns = time.monotonic_ns() + task.period_ns
         try:
             while self._running.is_set() and context.ok():
+                if self._dropping:
+                    self._drop()
                 wait_set.clear_entities()
                 for _, subscription, _ in self._subscriptions:
                     wait_set.add_subscription(subscription.handle)
