@@ -301,3 +301,40 @@ def test_the_bag_holds_every_tick_the_sim_made_from_its_first(rig_factory, mode)
     for stamp, values in published:
         made = round(float(values["sim_time"]) / TICK) - int(values["overruns"])
         assert len([s for s in stamps if s <= stamp]) == made, values
+
+
+def test_a_fast_rig_keeping_no_state_is_sent_none_and_still_holds_resets_and_commands_as_one_that_does(rig_factory):
+    """freefall rig's runner, in fast mode: the sim's state writer has the monitor alone to send each tick to, the
+    rig's sim time is one the sim has reached, a reset returns its own tick, a flight condition changes only the
+    fields given (the others stay as in force), and the calls that read states say why they cannot."""
+    from freefall_common import names
+    from freefall_common.flight import FIELD_NAMES
+    from freefall_monitor.reading import read_messages
+
+    with pytest.raises(ValueError, match="keep_states=False in mode 'realtime'"):
+        rig_factory("realtime", keep_states=False)
+    rig = rig_factory("fast", keep_states=False)
+    assert rig.client.node.count_subscribers(names.RIG_STATE) == 1  # the monitor's
+    held = rig.hold()
+    assert 0.0 < rig.sim_time <= held
+    rig.set_flight_condition(at=held + TICK, true_airspeed=120.0)
+    rig.release(at=held + 2 * TICK)
+    rig.resume()
+    report = rig.wait_report()
+    assert report.passed, report.summary
+    reset_at = rig.reset()  # the sim ran free: held for the reset, then resumed
+    rig.wait_sim_time(reset_at + 1.0)
+    with pytest.raises(RigError, match="keep_states=False"):
+        rig.latest_state()
+    with pytest.raises(RigError, match="keep_states=False"):
+        rig.wait_phase("nose_gear", "DOWNLOCKED")
+    with pytest.raises(RigError, match="keep_states=False"):
+        rig.reset(at=reset_at + 2.0)
+    bag = rig.bag
+    rig.stop()
+    states = [msg for _, _, msg in read_messages(bag, {names.RIG_STATE})]
+    first, last = states[0].flight_condition, states[-1].flight_condition
+    assert last.true_airspeed == 120.0
+    assert all(getattr(last, key) == getattr(first, key) for key in FIELD_NAMES if key != "true_airspeed")
+    after_reset = next(s for s in states if s.reset_count == 1)
+    assert stamp_seconds(after_reset.header.stamp) == pytest.approx(reset_at, abs=1e-9)

@@ -103,12 +103,16 @@ class RigClient:
         listener: str = names.SIM_NODE,
         min_interval: float = 0.0,
         clock: bool = False,
+        states: bool = True,
     ) -> None:
         """``min_interval``: at least this long (s) from one wake-up of the reader that took messages to the next,
         unless behind (0: at once; a fast rig's client uses :data:`FAST_MODE_READ_INTERVAL`). ``clock``: also
         read ``/clock`` (:meth:`sim_clock`), which a fast or lockstep sim publishes every tick: one more message a
         tick for the sim to send and this process to take (`freefall bench monitor` prints the CPU per tick of
-        each; the states alone tell the sim's time as nearly, since each wake-up takes every state waiting)."""
+        each; the states alone tell the sim's time as nearly, since each wake-up takes every state waiting).
+        ``states``: read and keep every RigState. False: only the first, read by :meth:`wait_for_sim` for the
+        flight condition in force, which the client then keeps as it commands it; a fast sim then sends this
+        process no datagram a tick (`freefall bench monitor` measures the pace with and without)."""
         import rclpy
         from diagnostic_msgs.msg import DiagnosticArray
         from rclpy.executors import SingleThreadedExecutor
@@ -129,6 +133,10 @@ class RigClient:
             SimHeartbeat,
         )
 
+        self.keeps_states = states
+        # the flight condition in force, as this client commanded it (a client that keeps no state; None before
+        # wait_for_sim read it from the first state)
+        self._flight_in_force: dict[str, float] | None = None
         self._lock = threading.Lock()
         # bumped when the reader keeps messages or a service answers: a wait looks again at once
         self._news = threading.Condition()
@@ -295,8 +303,14 @@ class RigClient:
         return found[0]
 
     def wait_for_sim(self, timeout: float = DEFAULT_TIMEOUT) -> None:
-        """Until the sim node publishes states and has discovered this client's command publishers."""
+        """Until the sim node publishes states and has discovered this client's command publishers. A client that
+        keeps no state then takes the flight condition in force from the first and stops reading states."""
         self.wait_for(lambda: self.latest() is not None, timeout, "RigState from freefall_sim")
+        if not self.keeps_states and self._flight_in_force is None:
+            condition = self.latest().flight_condition  # type: ignore[union-attr]  # waited for above
+            self._flight_in_force = {key: float(getattr(condition, key)) for key in FIELD_NAMES}
+            dropped = self._reader.unsubscribe(names.RIG_STATE)
+            self.wait_for(dropped.is_set, timeout, "the client's state reader to stop")
         self.wait_for(
             lambda: all(p.get_subscription_count() > 0 for p in (self._release, self._flight, self._fault)),
             timeout,
@@ -359,12 +373,15 @@ class RigClient:
         self._send(self._release, msg)
 
     def set_flight_condition(self, at: float | None = None, **fields: float) -> None:
-        """Publish a FlightCondition: the last state's condition with ``fields`` changed."""
+        """Publish a FlightCondition: the last state's condition (for a client that keeps no state, the one in
+        force as it commanded it) with ``fields`` changed."""
         from freefall_interfaces.msg import FlightCondition
 
-        state = self.latest()
         msg = FlightCondition()
-        if state is not None:  # a copy: the recorded state must not change
+        if self._flight_in_force is not None:  # a client that keeps no state: the condition it commanded
+            for key, value in self._flight_in_force.items():
+                setattr(msg, key, value)
+        elif (state := self.latest()) is not None:  # a copy: the recorded state must not change
             for key in FIELD_NAMES:
                 setattr(msg, key, getattr(state.flight_condition, key))
         for key, value in fields.items():
@@ -373,6 +390,8 @@ class RigClient:
             setattr(msg, key, float(value))
         self._stamped(msg, at)
         self._send(self._flight, msg)
+        if self._flight_in_force is not None:
+            self._flight_in_force.update((key, float(value)) for key, value in fields.items())
 
     def fault(self, gear_id: str, fault: int, magnitude: float = 0.0, at: float | None = None) -> None:
         """Publish a FaultCommand (``gear_id`` empty = all gears)."""

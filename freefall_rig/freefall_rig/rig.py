@@ -75,9 +75,18 @@ class Rig:
         start_timeout: float = 30.0,
         namespace: str = "",
         domain: int | None = None,
+        keep_states: bool = True,
     ) -> None:
+        """``keep_states``: the client reads and keeps every state (:meth:`latest_state`, :meth:`wait_phase`,
+        ``client.states``). False, in fast mode only: it reads only the first, and the sim sends it no datagram a
+        tick (the pace over an extension rose from 48.6 to 55.4 sim s per wall s, 7 runs each, alternating);
+        :attr:`sim_time` is then the newest time heard, and the calls that need states refuse (RigError)."""
         if mode not in names.MODES:
             raise ValueError(f"mode {mode!r}: allowed {', '.join(names.MODES)}")
+        if not keep_states and mode != names.FAST:
+            raise ValueError(
+                f"keep_states=False in mode {mode!r}: fast mode only (a {mode} rig's states cost the sim little)"
+            )
         if namespace and not namespace.startswith("/"):
             raise ValueError(f"namespace {namespace!r}: an absolute namespace, e.g. /rig_a")
         self.mode = mode
@@ -89,7 +98,10 @@ class Rig:
         self.sim_params = {"mode": mode, "wait_for_monitor": True, **(sim_params or {})}
         self.monitor_params = dict(monitor_params or {})
         self.in_process = in_process
+        self.keep_states = keep_states
         self.start_timeout = start_timeout
+        self._answered_at: float | None = None  # sim time (s) of the newest hold or resume answer
+        self._held = False  # held by hold(), or at the time of hold_at() once wait_held_at() saw it
         self.client: RigClient | None = None
         self._lease: DomainLease | None = None
         self._nodes: list[NodeProcess | InProcessNode] = []
@@ -122,7 +134,9 @@ class Rig:
             # the sim's first tick waits for the monitor's readers (wait_for_monitor): the two starts overlap
             self._start_node("sim", self.sim_params, domain)
             interval = FAST_MODE_READ_INTERVAL if self.mode == names.FAST else 0.0  # lockstep steps wait for states
-            self.client = RigClient(domain, name="freefall_rig", namespace=self.namespace, min_interval=interval)
+            self.client = RigClient(
+                domain, name="freefall_rig", namespace=self.namespace, min_interval=interval, states=self.keep_states
+            )
             self._wait(lambda: self.client.node.count_publishers(names.INDICATION) > 0, "freefall_monitor to start")
             if self.mode == names.LOCKSTEP:
                 self._wait(lambda: self.client.node.count_publishers(names.RIG_STATE) > 0, "freefall_sim to start")
@@ -255,8 +269,22 @@ class Rig:
 
     @property
     def sim_time(self) -> float:
-        """Stamp (s) of the latest state: sim time in fast/lockstep, the node clock in realtime."""
-        return stamp_seconds(self.client.latest().header.stamp)
+        """Stamp (s) of the latest state: sim time in fast/lockstep, the node clock in realtime. A rig that keeps
+        no state: the newest sim time it heard, from the sim's heartbeats (10 Hz of wall time, held or not), the
+        monitor's indications (the last state it judged) and the answers of hold and resume; each is a time the
+        sim has reached, at most ~0.1 s of wall time old."""
+        if self.keep_states:
+            return stamp_seconds(self.client.latest().header.stamp)
+        client = self.client
+        heard = [self._answered_at] if self._answered_at is not None else []
+        for kept in (client.heartbeats, client.indications):
+            if kept:
+                heard.append(stamp_seconds(kept[-1].header.stamp))
+        return max(heard, default=0.0)
+
+    def _need_states(self, what: str) -> None:
+        if not self.keep_states:
+            raise RigError(f"{what} reads the sim's states, and this rig keeps none (made with keep_states=False)")
 
     def sim_now(self) -> float:
         """The sim's time now (s), as nearly as the rig can tell: the newest state's stamp in fast and lockstep
@@ -274,6 +302,8 @@ class Rig:
         """Change fields of the flight condition in force (SI units, radians). Without ``at`` it returns once
         the sim's state shows the new condition: commands on different topics have no order of their own, so a
         release sent next would otherwise race it."""
+        if at is None and self.mode != names.LOCKSTEP:
+            self._need_states("set_flight_condition without at")
         self.client.set_flight_condition(at=at, **fields)
         if at is None and self.mode != names.LOCKSTEP:
             wanted = {k: float(v) for k, v in fields.items()}
@@ -289,8 +319,12 @@ class Rig:
             kind = fault_named(fault) if isinstance(fault, str) else BY_CODE[int(fault)]
         except (FaultError, KeyError):
             raise RigError(f"fault {fault!r}: not a fault of the fault table") from None
+        # as set_flight_condition: without at, once the sim's state shows it
+        waits = at is None and self.mode != names.LOCKSTEP and kind.target is not Target.CLEAR
+        if waits:
+            self._need_states("inject_fault without at")
         self.client.fault(gear_id, kind.code, magnitude, at=at)
-        if at is None and self.mode != names.LOCKSTEP and kind.target is not Target.CLEAR:  # as set_flight_condition
+        if waits:
             self._wait(lambda: kind.code in self.client.latest().active_faults, f"fault {kind.name} in the sim's state")
 
     def hold(self) -> float:
@@ -302,7 +336,9 @@ class Rig:
         response = self.client.hold(True)
         if not response.success:
             raise RigError(f"hold failed: {response.message}")
-        return stamp_seconds(response.sim_time)
+        self._held = True
+        self._answered_at = stamp_seconds(response.sim_time)
+        return self._answered_at
 
     def hold_at(self, t: float) -> None:
         """Fast mode (whose hold :meth:`resume` ends): have the sim hold once it reaches sim time ``t`` (s),
@@ -311,12 +347,14 @@ class Rig:
         response = self.client.hold(True, until=t)
         if not response.success:
             raise RigError(f"hold at {t:.3f} s failed: {response.message}")
+        self._answered_at = stamp_seconds(response.sim_time)
 
     def wait_held_at(self, t: float) -> None:
-        """After :meth:`hold_at`: return once the sim holds at ``t`` (its state of that tick received); RigError
-        after :meth:`allowance` of ``t``."""
+        """After :meth:`hold_at`: return once the sim holds at ``t`` (its state of that tick received, or for a rig
+        that keeps no state a time heard at or past it); RigError after :meth:`allowance` of ``t``."""
         # held at the first tick at or after t (stamps are whole ticks; 1 us for their rounding)
         self._wait(lambda: self.sim_time >= t - 1e-6, f"the sim held at {t:.3f} s", self.allowance(t))
+        self._held = True
 
     def allowance(self, t: float) -> float:
         """How long (s of wall time) a wait for the sim to reach ``t`` (s) may take: 3 s per s of sim time still to
@@ -331,13 +369,18 @@ class Rig:
         response = self.client.hold(False)
         if not response.success:
             raise RigError(f"resume failed: {response.message}")
+        self._held = False
+        self._answered_at = stamp_seconds(response.sim_time)
 
     def reset(self, at: float | None = None) -> float:
         """All gears back to up-locked, faults cleared: at stamp time ``at`` (s; a ResetCommand, as the other
         commands), or now (the sim's reset service: at its next tick, which a lockstep or held sim takes at once;
         it also restarts a stepping stopped on an error). Returns once the sim's states show it (their
         ``reset_count``), so that no state of before it is read after it: the stamp (s) of the first that does,
-        the reset's tick. Lockstep: ``at`` is refused (the steps to it come after the call; step, then reset)."""
+        the reset's tick. Lockstep: ``at`` is refused (the steps to it come after the call; step, then reset).
+        A rig that keeps no state resets now only, held: :meth:`_reset_held`."""
+        if not self.keep_states:
+            return self._reset_held(at)
         if at is not None and self.mode == names.LOCKSTEP:
             raise RigError(
                 "reset(at=...) in lockstep mode: nothing steps to that time while it waits; step, then reset()"
@@ -360,6 +403,24 @@ class Rig:
             self._check_alive()
             raise RigError(str(err)) from None
         return stamp_seconds(state.header.stamp)
+
+    def _reset_held(self, at: float | None) -> float:
+        """The reset of a rig that keeps no state: a held sim's reset is one tick, taken at once, and the answer
+        of a hold after it is that tick's time (s; the sim is held for it, and resumed after when it was not)."""
+        if at is not None:
+            raise RigError(
+                "reset(at=...) waits for the reset in the sim's states, and this rig keeps none (made with "
+                "keep_states=False): reset() resets now"
+            )
+        was_held = self._held
+        self.hold()
+        response = self.client.reset()
+        if not response.success:
+            raise RigError(f"reset failed: {response.message}")
+        reset_at = self.hold()
+        if not was_held:
+            self.resume()
+        return reset_at
 
     def _first_step(self) -> None:
         """Lockstep: the first tick, once the sim takes it (with wait_for_monitor it refuses until the monitor
@@ -386,6 +447,7 @@ class Rig:
     # ----- observation ------------------------------------------------------------------------------
     def latest_state(self) -> RigState:
         """The last RigState received."""
+        self._need_states("latest_state")
         return self.client.latest()
 
     def indication(self) -> GearIndication | None:
@@ -408,6 +470,7 @@ class Rig:
         """Wait until ``gear_id`` is in ``phase`` (UPLOCKED, IN_TRANSIT, DOWNLOCKED) in the newest state received
         or one after it (at once when it already is); returns that state. States from before the call are not
         looked at: a second extension's wait is for its own lock."""
+        self._need_states("wait_phase")
         index, wanted = gear_index(gear_id), Phase[phase]
         newest = max(0, self.client.state_count() - 1)
         try:

@@ -109,7 +109,8 @@ def run_scenario(
     log_dir: Path | None = None,
 ) -> ScenarioResult:
     """Start the rig, play the timeline, wait for the reports, stop the rig (the bag is closed on return); the
-    nodes' logs go to ``log_dir`` (default: beside the bag)."""
+    nodes' logs go to ``log_dir`` (default: beside the bag). In fast mode the rig keeps no state: the run needs
+    only the sim's time, which its holds, heartbeats and the monitor's indications tell (Rig's keep_states)."""
     mode = mode or scenario.mode
     limits = monitor_parameters(scenario)
     with Rig(
@@ -121,6 +122,7 @@ def run_scenario(
         namespace=namespace,
         domain=domain,
         log_dir=log_dir,
+        keep_states=mode != names.FAST,
     ) as rig:
         result = ScenarioResult(scenario, mode, rig.bag)
         # Commands are stamped for their time and sent at once; each must reach the sim before it is due, or
