@@ -546,14 +546,21 @@ def bench_monitor(repeat: int) -> dict:
             monitor.stop()
     cpu = statistics.median(shares)
     print(f"  monitor at 100 Hz with recording: {cpu:.1f}% of one core (median over {repeat} {wall:.1f} s extensions)")
-    runs = sorted((_fast_recording() for _ in range(repeat)), key=lambda run: run["sim_seconds_per_wall_second"])
+    runs, keeping_runs = [], []
+    for _ in range(repeat):  # alternating, so that the machine's drift falls on both alike
+        runs.append(_fast_recording())
+        keeping_runs.append(_fast_recording(keep_states=True)["sim_seconds_per_wall_second"])
+    runs.sort(key=lambda run: run["sim_seconds_per_wall_second"])
     fast = runs[len(runs) // 2]
+    keeping = statistics.median(keeping_runs)
     recorded = min(run["recorded_states"] / run["ticks"] for run in runs)
     print(
         f"  fast mode with the monitor recording: {fast['simulated_s']:.2f} s simulated in {fast['wall_s']:.2f} s "
         f"wall = {fast['sim_seconds_per_wall_second']:.1f} sim s per wall s (median of {repeat}; the resume, until "
         f"the sim had the release: {fast['resume_s'] * 1000:.0f} ms); "
-        f"{fast['recorded_states']} states recorded of {fast['ticks']} ticks"
+        f"{fast['recorded_states']} states recorded of {fast['ticks']} ticks; the rig's client keeps no state, as "
+        f"freefall rig's runner. With a client keeping every state (Rig's default, the pytest fixture's; runs "
+        f"alternating): {keeping:.1f} sim s per wall s (ratio {fast['sim_seconds_per_wall_second'] / keeping:.2f})"
     )
     spent = fast["extension_us_per_tick"]
     ceiling = 1e6 * TICK_PERIOD / spent["stepper_on_cpu"] if spent["stepper_on_cpu"] > 0 else float("inf")
@@ -605,6 +612,7 @@ def bench_monitor(repeat: int) -> dict:
         "monitor_cpu_percent_runs": shares,
         "fast": fast,
         "fast_runs": runs,
+        "fast_keeping_states_sim_seconds_per_wall_second": keeping,
         "fast_beside_stopped_reader": stalled,
         "rig_start_s": start,
         "transport_floor": floor,
@@ -677,8 +685,9 @@ def _transport_floor(readers: int, repeat: int, ticks: int = FLOOR_TICKS) -> dic
     }
 
 
-def _fast_recording() -> dict:
-    """Both nodes in fast mode, the monitor recording: one extension's sim seconds per wall second (held, once
+def _fast_recording(keep_states: bool = False) -> dict:
+    """Both nodes in fast mode, the monitor recording, and a client that keeps no state as ``freefall rig``'s
+    runner (``keep_states``: every state, as Rig's default): one extension's sim seconds per wall second (held, once
     the monitor has judged the run-up: from the sim resuming with the release to the monitor's report; the
     resume, in it, waits until the sim has the release), where its wall time per tick went (:func:`_run_times`:
     the sim's stepping thread on a CPU and waiting for one, and each process's CPU), the costs per tick of the
@@ -700,7 +709,7 @@ def _fast_recording() -> dict:
     stepper = os_thread_name(STEPPING_THREAD)
     work = Path(tempfile.mkdtemp(prefix="freefall-bench-"))
     try:
-        rig = Rig("fast", bag_dir=work / "bag")
+        rig = Rig("fast", bag_dir=work / "bag", keep_states=keep_states)
         starting = time.monotonic()
         with rig:
             start_s = time.monotonic() - starting  # both nodes up and the monitor following the sim
