@@ -110,9 +110,9 @@ class RigClient:
         read ``/clock`` (:meth:`sim_clock`), which a fast or lockstep sim publishes every tick: one more message a
         tick for the sim to send and this process to take (`freefall bench monitor` prints the CPU per tick of
         each; the states alone tell the sim's time as nearly, since each wake-up takes every state waiting).
-        ``states``: read and keep every RigState. False: only the first, read by :meth:`wait_for_sim` for the
-        flight condition in force, which the client then keeps as it commands it; a fast sim then sends this
-        process no datagram a tick (`freefall bench monitor` measures the pace with and without)."""
+        ``states``: read and keep every RigState. False: only those that come until :meth:`wait_for_sim` has the
+        first, for the flight condition in force, which the client then keeps as it commands it; a fast sim then
+        sends this process no datagram a tick (`freefall bench monitor` measures the pace with and without)."""
         import rclpy
         from diagnostic_msgs.msg import DiagnosticArray
         from rclpy.executors import SingleThreadedExecutor
