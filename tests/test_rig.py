@@ -305,8 +305,9 @@ def test_the_bag_holds_every_tick_the_sim_made_from_its_first(rig_factory, mode)
 
 def test_a_fast_rig_keeping_no_state_is_sent_none_and_still_holds_resets_and_commands_as_one_that_does(rig_factory):
     """freefall rig's runner, in fast mode: the sim's state writer has the monitor alone to send each tick to, the
-    rig's sim time is one the sim has reached, a reset returns its own tick, a flight condition changes only the
-    fields given (the others stay as in force), and the calls that read states say why they cannot."""
+    rig's sim time is one the sim has reached, a reset returns its own tick, flight conditions change only the
+    fields given (the others stay as in force, also those of a change still pending), and the calls that read
+    states say why they cannot."""
     from freefall_common import names
     from freefall_common.flight import FIELD_NAMES
     from freefall_monitor.reading import read_messages
@@ -317,8 +318,10 @@ def test_a_fast_rig_keeping_no_state_is_sent_none_and_still_holds_resets_and_com
     assert rig.client.node.count_subscribers(names.RIG_STATE) == 1  # the monitor's
     held = rig.hold()
     assert 0.0 < rig.sim_time <= held
+    # two changes sent while held: the second keeps the first's field (its message carries every field)
     rig.set_flight_condition(at=held + TICK, true_airspeed=120.0)
-    rig.release(at=held + 2 * TICK)
+    rig.set_flight_condition(at=held + 2 * TICK, roll=0.05)
+    rig.release(at=held + 3 * TICK)
     rig.resume()
     report = rig.wait_report()
     assert report.passed, report.summary
@@ -334,7 +337,7 @@ def test_a_fast_rig_keeping_no_state_is_sent_none_and_still_holds_resets_and_com
     rig.stop()
     states = [msg for _, _, msg in read_messages(bag, {names.RIG_STATE})]
     first, last = states[0].flight_condition, states[-1].flight_condition
-    assert last.true_airspeed == 120.0
-    assert all(getattr(last, key) == getattr(first, key) for key in FIELD_NAMES if key != "true_airspeed")
+    assert (last.true_airspeed, last.roll) == (120.0, 0.05)
+    assert all(getattr(last, key) == getattr(first, key) for key in FIELD_NAMES if key not in ("true_airspeed", "roll"))
     after_reset = next(s for s in states if s.reset_count == 1)
     assert stamp_seconds(after_reset.header.stamp) == pytest.approx(reset_at, abs=1e-9)
