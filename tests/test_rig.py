@@ -157,21 +157,30 @@ def test_wait_phase_waits_for_the_phase_from_now_on_not_one_seen_before(rig_fact
 
 def test_a_fast_rigs_client_keeps_every_state_in_few_wake_ups(rig_factory):
     """On a fast rig the client's reader rests between wake-ups (each costs CPU the nodes lack) and still keeps
-    every state the sim sent."""
+    every state the sim sent. A message of a low-rate topic ends a rest (a wait for a report sees it at once):
+    each may add a wake-up."""
     from freefall_rig.client import FAST_MODE_READ_INTERVAL
 
     rig = rig_factory("fast")
+    client = rig.client
+
+    def low_rate() -> int:  # messages kept of the topics whose arrival ends a rest, but the heartbeats
+        return len(client.lock_events) + len(client.reports) + len(client.indications) + len(client.diagnostics)
+
     released_at = rig.hold()
     rig.release(at=released_at)
-    woken, began = rig.client._reader.wake_ups, time.monotonic()
+    woken, began, began_wall, told = client._reader.wake_ups, time.monotonic(), time.time(), low_rate()
     rig.resume()
     report = rig.wait_report()
     rig.wait_sim_time(max(stamp_seconds(event.lock_time) for event in report.events))
-    wall, wake_ups = time.monotonic() - began, rig.client._reader.wake_ups - woken
-    stamps = [round(stamp_seconds(s.header.stamp) / TICK) for s in rig.client.states]
+    wall, wake_ups = time.monotonic() - began, client._reader.wake_ups - woken
+    told = low_rate() - told + sum(1 for sent in list(client.heartbeats_published) if sent >= began_wall)
+    stamps = [round(stamp_seconds(s.header.stamp) / TICK) for s in client.states]
     assert stamps == list(range(stamps[0], stamps[-1] + 1))  # every tick, in order
     assert stamps[-1] * TICK >= released_at + 6.0  # the nose gear's whole extension came meanwhile
-    assert wake_ups <= wall / FAST_MODE_READ_INTERVAL + 5, f"{wake_ups} wake-ups in {wall:.2f} s"
+    # a reader that did not rest would wake for nearly every one of the ~900 states
+    allowed = wall / FAST_MODE_READ_INTERVAL + told + 5
+    assert wake_ups <= allowed, f"{wake_ups} wake-ups in {wall:.2f} s, {told} low-rate messages"
 
 
 def test_the_client_takes_a_topics_backlog_in_a_few_wake_ups(ros_domain):
