@@ -184,10 +184,10 @@ run "check environment" "the build did not produce importable packages: delete r
   bash -c ". '$root/setup/env.sh' && cd / && python -c 'import rclpy, rosbags, scipy, freefall_interfaces.msg, freefall_common, freefall_sim, freefall_monitor, freefall_studies, freefall_rig, freefall_console'"
 
 # --- 7. compile the model ------------------------------------------------------------------
-# One short offline run fills the numba cache (.cache/numba), so that no node or test pays the ~10 s compile.
+# Short offline runs fill the numba cache (.cache/numba) with every kernel, so that no node or test pays a compile.
 stepno=7
 run "compile the model" "the model's kernels did not compile: read the numba error above." \
-  bash -c ". '$root/setup/env.sh' && cd / && python -c 'from freefall_sim.model.extension import warm_up; warm_up()'"
+  bash -c ". '$root/setup/env.sh' && cd / && python -c 'from freefall_sim.model.extension import fill_cache; fill_cache()'"
 
 # --- 8. a browser for the console's test ------------------------------------------------------------
 # tests/test_console.py drives the operator console in headless Chromium. Installed here where setup can (root

@@ -165,3 +165,16 @@ def warm_up() -> None:
     calls this at start so that its first release and first lock do not pay it inside a tick."""
     params = load_nominal()
     run_extension(params, params.nominal_flight(), sample_interval=1.0)  # sampled: the outputs' kernel too
+
+
+def fill_cache() -> None:
+    """Compile every kernel of the model into numba's disk cache (setup's step): :func:`warm_up`'s, and the two
+    that only the scipy methods (their Jacobian) and the energy budget call. Left out, each was compiled anew by
+    every test process that called it before the first had written it to the cache, in a clean clone's test run."""
+    from freefall_sim.model.budget import energy_budget
+
+    warm_up()
+    params = load_nominal()
+    flight = params.nominal_flight()
+    run_extension(params, flight, method="BDF", max_time=0.05)
+    energy_budget(params, flight, max_time=0.05)
