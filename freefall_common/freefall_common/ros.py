@@ -7,11 +7,14 @@ from __future__ import annotations
 
 import contextlib
 import math
+import os
 import signal
+import sys
 import threading
 import time
 from collections.abc import Callable
 from difflib import get_close_matches
+from typing import NoReturn
 
 import rclpy
 from builtin_interfaces.msg import Time
@@ -278,3 +281,20 @@ def run_node(
     finally:
         for sig, handler in previous.items():
             signal.signal(sig, handler)
+
+
+def run_node_process(
+    make_node: Callable[[], Node], label: str, args: list[str] | None = None, wake_interval: float = 0.0
+) -> NoReturn:
+    """A node process's entry point: :func:`run_node`, then the process ends with its status at once.
+
+    Once run_node returns, the node is destroyed (a monitor's bag closed), rclpy is shut down (the DDS participant
+    has told the others that it leaves) and rclpy's logging is flushed: what is left is the interpreter freeing its
+    modules (numba's and LLVM's among them) and Fast DDS's static destructors, one of which sleeps 0.1 s. That took
+    a sim 0.35-0.5 s and the monitor ~0.3 s, and a rig stopping its nodes one after the other waited for each.
+    Python's own output buffers are flushed first. An exception from run_node ends the process as usual (its
+    traceback printed, status 1)."""
+    status = run_node(make_node, label, args, wake_interval)
+    sys.stdout.flush()
+    sys.stderr.flush()
+    os._exit(status)

@@ -16,7 +16,7 @@ import threading
 import time
 from datetime import UTC, datetime
 from pathlib import Path
-from typing import Any
+from typing import Any, NoReturn
 
 from builtin_interfaces.msg import Time
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
@@ -44,7 +44,7 @@ from freefall_common.ros import (
     declare_numbers,
     declare_text,
     refuse_unknown_overrides,
-    run_node,
+    run_node_process,
     time_msg,
 )
 from freefall_common.stamps import nanoseconds
@@ -473,10 +473,10 @@ class MonitorNode(Node):
             super().destroy_node()
 
 
-def main(args: list[str] | None = None) -> int:
+def main(args: list[str] | None = None) -> NoReturn:
     """Console entry point (``ros2 run freefall_monitor monitor_node``, ``freefall node monitor``)."""
-    return run_node(MonitorNode, names.MONITOR_NODE, args, EXECUTOR_WAKE_INTERVAL)
+    run_node_process(MonitorNode, names.MONITOR_NODE, args, EXECUTOR_WAKE_INTERVAL)
 
 
 if __name__ == "__main__":
-    raise SystemExit(main())
+    main()

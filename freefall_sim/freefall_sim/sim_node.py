@@ -31,6 +31,7 @@ import time
 import uuid
 from collections import deque
 from collections.abc import Callable
+from typing import NoReturn
 
 from builtin_interfaces.msg import Time
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
@@ -57,7 +58,7 @@ from freefall_common.ros import (
     declare_text,
     number_problem,
     refuse_unknown_overrides,
-    run_node,
+    run_node_process,
     subscribers_matched,
     time_msg,
     unknown_parameter,
@@ -742,10 +743,10 @@ class SimNode(Node):
         super().destroy_node()
 
 
-def main(args: list[str] | None = None) -> int:
+def main(args: list[str] | None = None) -> NoReturn:
     """Console entry point (``ros2 run freefall_sim sim_node``, ``freefall node sim``)."""
-    return run_node(SimNode, names.SIM_NODE, args)
+    run_node_process(SimNode, names.SIM_NODE, args)
 
 
 if __name__ == "__main__":
-    raise SystemExit(main())
+    main()

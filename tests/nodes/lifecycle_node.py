@@ -1,7 +1,8 @@
-"""Nodes run by ``freefall_common.ros.run_node`` as the rig's node processes are, for the life-cycle tests.
+"""Nodes run by ``freefall_common.ros.run_node_process`` as the rig's node processes are, for the life-cycle tests.
 
 ``python lifecycle_node.py idle``: a node that prints "spinning" from its first callback and then has nothing
-to do; its executor would wait an hour between spins, so only the stop request can end the spin in time.
+to do; its executor would wait an hour between spins, so only the stop request can end the spin in time. As it
+is destroyed it prints "destroyed" without flushing (the process's end must not lose it).
 ``python lifecycle_node.py raise``: a node whose timer raises ValueError("boom").
 ``python lifecycle_node.py monitor --ros-args ...``: freefall_monitor, its message handler raising.
 """
@@ -23,6 +24,10 @@ class Idle(Node):
     def _first(self) -> None:
         self._timer.cancel()
         print("spinning", flush=True)
+
+    def destroy_node(self) -> None:
+        print("destroyed")  # stdout is a file here: block-buffered
+        super().destroy_node()
 
 
 class Raises(Node):
@@ -50,4 +55,4 @@ def failing_monitor() -> Node:
 if __name__ == "__main__":
     ros.NODE_SPIN_PERIOD = 3600.0  # s: a spin that waited for its timeout would outlast any test
     make = {"idle": Idle, "raise": Raises, "monitor": failing_monitor}[sys.argv[1]]
-    sys.exit(ros.run_node(make, "lifecycle", sys.argv[2:]))
+    ros.run_node_process(make, "lifecycle", sys.argv[2:])
