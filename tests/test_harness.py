@@ -180,6 +180,27 @@ def test_subprocess_node_answers_and_is_stopped(node_process, ros_domain):
     assert status is not None
 
 
+@pytest.mark.parametrize(
+    ("on_sigint", "status"),
+    [
+        ("time.sleep(0.5)\n    sys.exit(3)", 3),  # slow to end: stop waits for its exit and its status
+        ("pass", -signal.SIGKILL),  # deaf to SIGINT: killed once the stop's timeout has passed
+    ],
+)
+def test_stop_waits_for_the_process_to_end_and_kills_it_after_the_timeout(node_process, on_sigint, status):
+    code = (
+        "import signal, sys, time\n"
+        f"def on_sigint(*_):\n    {on_sigint}\n"
+        "signal.signal(signal.SIGINT, on_sigint)\n"
+        "print('ready', flush=True)\n"
+        "while True: time.sleep(0.01)\n"
+    )
+    proc = node_process([sys.executable, "-c", code], name="stopped")
+    assert wait_for(lambda: "ready" in proc.log_text(), 30), proc.log_text()
+    assert proc.stop(timeout=2.0) == status
+    assert not proc.is_running()
+
+
 def test_nodes_on_different_domains_do_not_talk(node_process, ros_domain):
     node_process([sys.executable, str(ECHO_NODE)], name="echo")
     with lease_domain() as other, pytest.raises(AssertionError, match="no pong"):

@@ -16,6 +16,7 @@ import ctypes
 import fcntl
 import os
 import random
+import select
 import signal
 import subprocess
 import tempfile
@@ -163,13 +164,28 @@ class NodeProcess:
             return None
         if self._proc.poll() is None:
             self.send_signal(signal.SIGINT)
-            with contextlib.suppress(subprocess.TimeoutExpired):
-                self._proc.wait(timeout)
+            self._wait_for_exit(timeout)
         # Whatever happened to the leader, nothing of the group may survive.
         with contextlib.suppress(ProcessLookupError, PermissionError):
             os.killpg(self._proc.pid, signal.SIGKILL)
         self._proc.wait()
         return self._proc.returncode
+
+    def _wait_for_exit(self, timeout: float) -> None:
+        """Wait until the process exits or ``timeout`` s pass, woken by the exit itself (a pidfd becomes readable).
+        Popen.wait(timeout) polls instead, every 50 ms once it has waited 64 ms: stopping a rig's two nodes waited
+        up to 0.1 s more than they took."""
+        assert self._proc is not None
+        try:
+            pidfd = os.pidfd_open(self._proc.pid)  # Linux >= 5.3; a process that exited and awaits reaping too
+        except OSError:
+            with contextlib.suppress(subprocess.TimeoutExpired):
+                self._proc.wait(timeout)
+            return
+        try:
+            select.select([pidfd], [], [], timeout)
+        finally:
+            os.close(pidfd)
 
     def log_text(self) -> str:
         """What the process printed so far."""
