@@ -172,6 +172,7 @@ def test_bench_monitors_fast_run_times_the_models_extension_and_counts_its_costs
     assert all(cost > 0 for cost in spent["cpu"].values())
     assert sum(spent["cpu"].values()) <= spent["wall"] * os.cpu_count() * 1.05
     assert run["steady_sim_seconds_per_wall_second"] > 0
+    assert run["rig_start_s"] > 0 and run["rig_stop_s"] > 0
     assert isinstance(run["udp_receive_buffer_drops"], int) and run["udp_receive_buffer_drops"] >= 0  # a count
     assert not [p for p in psutil.Process().children(recursive=True) if "_node" in " ".join(p.cmdline())]
 

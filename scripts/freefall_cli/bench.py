@@ -573,7 +573,11 @@ def bench_monitor(repeat: int) -> dict:
         f"{spent['cpu']['client']:.0f} us = {cores:.2f} of the machine's {os.cpu_count()} cores busy"
     )
     start = statistics.median(run["rig_start_s"] for run in runs)
-    print(f"  the rig's start (both nodes up, the monitor following the sim): {start:.2f} s (median of {repeat})")
+    stop = statistics.median(run["rig_stop_s"] for run in runs)
+    print(
+        f"  the rig's start (both nodes up, the monitor following the sim): {start:.2f} s; its stop (the sim, then "
+        f"the monitor closing the bag, then the client): {stop:.2f} s (medians of {repeat})"
+    )
     cost = fast["cpu_us_per_tick"]
     print(
         f"  running on after the report: {fast['steady_sim_seconds_per_wall_second']:.1f} sim s per wall s; CPU per "
@@ -615,6 +619,7 @@ def bench_monitor(repeat: int) -> dict:
         "fast_keeping_states_sim_seconds_per_wall_second": keeping,
         "fast_beside_stopped_reader": stalled,
         "rig_start_s": start,
+        "rig_stop_s": stop,
         "transport_floor": floor,
         "fast_share_of_floor": share,
         "targets": targets,
@@ -732,6 +737,8 @@ def _fast_recording(keep_states: bool = False) -> dict:
             cpu_after = {name: _run_times(pid)[0] for name, pid in pids.items()}
             locked_at = max(stamp_seconds(event.lock_time) for event in report.events)
             per_tick = _fast_cost_per_tick(rig)
+            stopping = time.monotonic()
+        stop_s = time.monotonic() - stopping  # the sim, then the monitor (closing the bag), then the client
         stamps = [stamp_seconds(m.header.stamp) for _, _, m in read_messages(work / "bag", {RIG_STATE})]
     finally:
         shutil.rmtree(work, ignore_errors=True)  # ~1.5 MB a run, left in /tmp before
@@ -748,6 +755,7 @@ def _fast_recording(keep_states: bool = False) -> dict:
         "wall_s": wall,
         "resume_s": resumed - began,
         "rig_start_s": start_s,
+        "rig_stop_s": stop_s,
         "sim_seconds_per_wall_second": (locked_at - released_at) / wall,
         "extension_us_per_tick": extension,
         "recorded_states": len(set(stamps)),
