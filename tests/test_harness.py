@@ -88,14 +88,15 @@ def test_a_spin_with_a_wake_interval_runs_callbacks_no_closer_than_it(ros_domain
 def test_a_node_process_waiting_in_its_spin_stops_at_once_on_a_signal(node_process):
     """Its executor waits an hour between spins (the script sets it): the signal's stop request wakes the spin,
     and the process ends cleanly well within the 5 s NodeProcess.stop allows before SIGKILL. It skips the
-    interpreter's teardown, but what the node printed as it was destroyed is in its log (its output to the log
-    file block-buffered, as it is wherever PYTHONUNBUFFERED is not set)."""
-    block_buffered = {"PYTHONUNBUFFERED": ""}
+    interpreter's teardown, but what the node printed and logged as it was destroyed is in its log: its output to
+    the log file block-buffered (as it is wherever PYTHONUNBUFFERED is not set), rcutils' log lines to stdout too."""
+    block_buffered = {"PYTHONUNBUFFERED": "", "RCUTILS_LOGGING_USE_STDOUT": "1", "RCUTILS_LOGGING_BUFFERED_STREAM": "1"}
     proc = node_process([sys.executable, str(LIFECYCLE_NODE), "idle"], name="idle", env=block_buffered)
     assert wait_for(lambda: "spinning" in proc.log_text(), 30), proc.log_text()
     time.sleep(0.2)  # the executor is back in its wait
     assert proc.stop() == 0, proc.log_text()
     assert "Traceback" not in proc.log_text()
+    assert "[lifecycle_idle]: destroying" in proc.log_text(), proc.log_text()
     assert proc.log_text().rstrip().endswith("destroyed"), proc.log_text()
 
 

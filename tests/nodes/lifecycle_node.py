@@ -26,6 +26,7 @@ class Idle(Node):
         print("spinning", flush=True)
 
     def destroy_node(self) -> None:
+        self.get_logger().info("destroying")  # rcutils' own stream (C stdio)
         print("destroyed")  # stdout is a file here: block-buffered
         super().destroy_node()
 
