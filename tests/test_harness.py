@@ -187,6 +187,7 @@ def test_subprocess_node_answers_and_is_stopped(node_process, ros_domain):
         ("time.sleep(0.5)\n    sys.exit(3)", 3),  # slow to end: stop waits for its exit and its status
         ("pass", -signal.SIGKILL),  # deaf to SIGINT: killed once the stop's timeout has passed
     ],
+    ids=["slow_to_end", "deaf_to_sigint"],
 )
 def test_stop_waits_for_the_process_to_end_and_kills_it_after_the_timeout(node_process, on_sigint, status):
     code = (
