@@ -79,8 +79,9 @@ class Rig:
     ) -> None:
         """``keep_states``: the client reads and keeps every state (:meth:`latest_state`, :meth:`wait_phase`,
         ``client.states``). False, in fast mode only: it reads only those of its start, and the sim sends it no
-        datagram a tick (the pace over an extension rose from 48.6 to 55.4 sim s per wall s, 7 runs each, alternating);
-        :attr:`sim_time` is then the newest time heard, and the calls that need states refuse (RigError)."""
+        datagram a tick (over an extension, 6 rounds alternating: 49.7 -> 55.2 sim s per wall s; `freefall bench
+        monitor` measures both); :attr:`sim_time` is then the newest time heard, and the calls that need states
+        refuse (RigError)."""
         if mode not in names.MODES:
             raise ValueError(f"mode {mode!r}: allowed {', '.join(names.MODES)}")
         if not keep_states and mode != names.FAST:
