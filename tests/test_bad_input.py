@@ -103,6 +103,27 @@ def test_sweep_and_optimize_refuse_inconsistent_parameters(tmp_path):
     refused(freefall("optimize", "--study", str(study)), "line 4", "'minimize'", "twice")
 
 
+@pytest.mark.unit
+@pytest.mark.parametrize(
+    ("argv", "words"),
+    [
+        # a million cases: refused after them, the call would time out
+        (["sweep", "--lhs", "1000000", "--range", "airspeed=60:100", "--csv", "/proc/forbidden/cases.csv"], []),
+        (["sweep", "--grid", "airspeed=60:100:1000", "--grid", "roll=0:10:1000", "--plot", "/proc/forbidden"], []),
+        (["optimize", "--plot", "/proc/forbidden"], []),  # the paper's study: dozens of model runs
+        (["replay", "{empty}", "--plot", "/proc/forbidden"], []),  # refused after reading: "not a recording"
+        (["sweep", "--lhs", "1000000", "--range", "airspeed=60:100", "--csv", "{empty}"], ["is a directory"]),
+    ],
+    ids=["sweep csv", "sweep plots", "optimize plot", "replay plots", "sweep csv is a directory"],
+)
+def test_where_results_go_is_refused_before_the_work_that_makes_them(tmp_path, argv, words):
+    empty = tmp_path / "empty"
+    empty.mkdir()
+    argv = [str(empty) if a == "{empty}" else a for a in argv]
+    flag, path = next((a, b) for a, b in zip(argv, argv[1:]) if a in ("--csv", "--plot"))
+    refused(freefall(*argv), flag, path, *words or ["cannot create"])
+
+
 # ----- scenarios (freefall rig) -------------------------------------------------------------------------
 @pytest.mark.parametrize(
     ("text", "words"),

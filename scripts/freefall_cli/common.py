@@ -13,22 +13,27 @@ class CliError(Exception):
 def output_dir(path: str | Path, flag: str) -> Path:
     """``path`` as a directory the command can write into (created if needed); CliError naming ``flag``."""
     directory = Path(path)
-    try:
-        directory.mkdir(parents=True, exist_ok=True)
-    except OSError as err:
-        raise CliError(f"{flag} {directory}: cannot create the directory ({err.strerror})") from None
-    if not os.access(directory, os.W_OK):
-        raise CliError(f"{flag} {directory}: not writable")
+    _writable(directory, f"{flag} {directory}", "the directory")
     return directory
 
 
 def output_file(path: str | Path, flag: str) -> Path:
-    """``path`` as a file the command can write (its directory created if needed); CliError naming ``flag``."""
+    """``path`` as a file the command can write (its directory created if needed); CliError naming ``flag`` and
+    the file."""
     file = Path(path)
     if file.is_dir():
         raise CliError(f"{flag} {file}: is a directory; give a file name")
-    output_dir(file.parent, flag)
+    _writable(file.parent, f"{flag} {file}", f"its directory {file.parent}")
     return file
+
+
+def _writable(directory: Path, label: str, what: str) -> None:
+    try:
+        directory.mkdir(parents=True, exist_ok=True)
+    except OSError as err:
+        raise CliError(f"{label}: cannot create {what} ({err.strerror})") from None
+    if not os.access(directory, os.W_OK):
+        raise CliError(f"{label}: {what} is not writable")
 
 
 def repo_root() -> Path:

@@ -8,7 +8,7 @@ import sys
 from pathlib import Path
 from typing import TYPE_CHECKING
 
-from freefall_cli.common import CliError
+from freefall_cli.common import CliError, output_dir
 
 if TYPE_CHECKING:
     from freefall_studies.optimization import OptimizationResult, Study
@@ -109,6 +109,7 @@ def run(args: argparse.Namespace) -> int:
     from freefall_studies.optimization import optimize
 
     study = build_study(args)
+    plot_dir = output_dir(args.plot, "--plot") if args.plot else None  # checked before the model runs
     if not args.json:
         names = [key for v in study.variables for key in v.keys]
         limits = [f"{c.measure} {'<=' if c.sense == 'max' else '>='} {c.bound:g}" for c in study.constraints]
@@ -147,8 +148,8 @@ def run(args: argparse.Namespace) -> int:
         "message": result.message,
         "final_gears": result.final["gears"],
     }
-    if args.plot:
-        document["plots"] = [str(_plot(study, result, Path(args.plot)))]
+    if plot_dir:
+        document["plots"] = [str(_plot(study, result, plot_dir))]
     if args.json:
         json.dump(document, sys.stdout, indent=2)
         print()
@@ -178,7 +179,6 @@ def _plot(study: Study, result: OptimizationResult, out_dir: Path) -> Path:
     import matplotlib.pyplot as plt
 
     gear_id = study.objective.split(".")[0] if "." in study.objective and "(" not in study.objective else "nose_gear"
-    out_dir.mkdir(parents=True, exist_ok=True)
     rows = [r["variables"] for r in result.iterations]
     fig, ax = plt.subplots(figsize=(8, 4.5), dpi=110)
     for index, series in enumerate(iteration_series(study, rows, gear_id)):

@@ -10,7 +10,7 @@ from collections.abc import Callable
 from pathlib import Path
 from typing import TYPE_CHECKING
 
-from freefall_cli.common import CliError
+from freefall_cli.common import CliError, output_dir
 
 if TYPE_CHECKING:
     import threading
@@ -227,9 +227,10 @@ def run_replay(args: argparse.Namespace) -> int:
     """Print the recomputed verdicts; 0 if every extension passed over an undamaged recording whose own reports
     they reproduce, 1 if not."""
     bag = _existing(args.bag)
+    plot_dir = output_dir(args.plot, "--plot") if args.plot else None  # checked before the bag is read
     document, result = replay_document(bag)
-    if args.plot and result.reports:
-        document["plots"] = [str(p) for p in plot_recording(result, Path(args.plot))]
+    if plot_dir and result.reports:
+        document["plots"] = [str(p) for p in plot_recording(result, plot_dir)]
     if args.json:
         json.dump(document, sys.stdout, indent=2)
         print()
@@ -319,7 +320,6 @@ def run_export(args: argparse.Namespace) -> int:
     """Write the CSVs; 1 when the recording is damaged (every readable message is still written)."""
     from rosbags.rosbag2 import ReaderError
 
-    from freefall_cli.common import output_dir
     from freefall_monitor.export import export_csv
     from freefall_monitor.reading import RecordingError
 

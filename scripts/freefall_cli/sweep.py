@@ -10,7 +10,7 @@ import time
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
-from freefall_cli.common import CliError
+from freefall_cli.common import CliError, output_dir, output_file
 
 if TYPE_CHECKING:
     from freefall_studies.sweep import Axis
@@ -88,6 +88,9 @@ def run(args: argparse.Namespace) -> int:
             points, design = grid_cases(axes), "grid"
     except (StudyError, ParameterError) as err:
         raise CliError(str(err)) from None
+    # where the results go is checked before the cases run, not after (a long sweep's results would be lost)
+    csv_file = output_file(args.csv, "--csv") if args.csv else None
+    plot_dir = output_dir(args.plot, "--plot") if args.plot and design == "grid" and len(axes) >= 2 else None
     began = time.perf_counter()
     result = run_sweep(
         points,
@@ -113,10 +116,10 @@ def run(args: argparse.Namespace) -> int:
         "wall_time": wall,
         "cases_per_second": len(result.cases) / wall,
     }
-    if args.csv:
-        _write_csv(Path(args.csv), result.cases)
-    if args.plot and design == "grid" and len(axes) >= 2:
-        document["plots"] = [str(p) for p in _heat_maps(result.cases, axes, Path(args.plot))]
+    if csv_file:
+        _write_csv(csv_file, result.cases)
+    if plot_dir:
+        document["plots"] = [str(p) for p in _heat_maps(result.cases, axes, plot_dir)]
     if args.json:
         json.dump(document, sys.stdout, indent=2)
         print()
@@ -155,7 +158,6 @@ def _fmt(values: dict) -> str:
 def _write_csv(path: Path, cases: list[dict]) -> None:
     from freefall_studies.cases import QUANTITIES
 
-    path.parent.mkdir(parents=True, exist_ok=True)
     names = list(cases[0]["values"])
     gears = list(cases[0]["gears"])
     with path.open("w", newline="") as handle:
@@ -177,7 +179,6 @@ def _heat_maps(cases: list[dict], axes: list[Axis], out_dir: Path) -> list[Path]
     import matplotlib.pyplot as plt
     import numpy as np
 
-    out_dir.mkdir(parents=True, exist_ok=True)
     x_axis, y_axis = axes[0], axes[1]
     xs, ys = x_axis.grid(), y_axis.grid()
     from freefall_studies.sweep import ANGLE_AXES
