@@ -4,6 +4,9 @@ run serially, on local processes or on a Dask cluster; reproducible (seeded, fin
 from __future__ import annotations
 
 import math
+import os
+import signal
+import sys
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
 from typing import Any
@@ -113,6 +116,23 @@ def evaluate_batch(job: Callable[[CaseSpec], dict], specs: list[CaseSpec]) -> li
     return [job(spec) for spec in specs]
 
 
+PR_SET_PDEATHSIG = 1  # prctl option (linux/prctl.h): a signal the kernel sends this process when its parent ends
+
+
+def _start_worker(parent: int) -> None:
+    """A local worker's initializer. The kernel kills the worker when the process that started it ends, however
+    that ends (SIGTERM, SIGKILL, a crash): a killed sweep's workers lived on for good, idle, each holding the
+    pool's pipes open for the others (none ever reads an end of file) and the model's ~0.5 GB. Ctrl-C is the
+    parent's to handle (it stops the workers): in a worker it would end the case it runs, or print a traceback."""
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    if sys.platform.startswith("linux"):
+        import ctypes
+
+        ctypes.CDLL(None, use_errno=True).prctl(PR_SET_PDEATHSIG, signal.SIGKILL)
+    if os.getppid() != parent:  # it ended before the request was made
+        os._exit(1)
+
+
 def run_sweep(
     points: Sequence[dict[str, float]],
     *,
@@ -124,9 +144,11 @@ def run_sweep(
     progress: Callable[[int, int], None] | None = None,
 ) -> SweepResult:
     """Evaluate every case: serially (workers=1), on local processes (workers>1 or 0 = every core), or on the
-    Dask cluster at ``scheduler``. The results are in the order of ``points`` whichever way they ran."""
+    Dask cluster at ``scheduler``. The results are in the order of ``points`` whichever way they ran.
+
+    Local worker processes end with the thread that starts them (this one): call it from a thread that outlives
+    the sweep."""
     import functools
-    import os
 
     from freefall_sim.model.simulation import DEFAULT_RTOL
 
@@ -164,14 +186,24 @@ def run_sweep(
         for i, spec in enumerate(specs):
             finished(i, [job(spec)])
     else:
+        import multiprocessing
         from concurrent.futures import ProcessPoolExecutor
         from concurrent.futures import as_completed as local_completed
 
         processes = workers or os.cpu_count() or 1
-        with ProcessPoolExecutor(max_workers=processes) as pool:
+        others = set(multiprocessing.active_children())
+        pool = ProcessPoolExecutor(processes, initializer=_start_worker, initargs=(os.getpid(),))
+        try:
             futures = {pool.submit(evaluate_batch, job, batch): first for first, batch in batched(specs, processes)}
             for future in local_completed(futures):
                 finished(futures[future], future.result())
+        except BaseException:  # Ctrl-C, or a case that raised: the cases not run yet are not run
+            # (leaving the pool's block would wait for every case submitted: Ctrl-C ran the whole sweep on)
+            pool.shutdown(wait=False, cancel_futures=True)
+            for worker in set(multiprocessing.active_children()) - others:
+                worker.kill()
+            raise
+        pool.shutdown()
     fingerprint = load_parameters(params_file, dict(overrides or {})).fingerprint()
     return SweepResult([r for r in results if r is not None], fingerprint)
 

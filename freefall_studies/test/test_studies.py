@@ -1,5 +1,7 @@
 """Optimisation (the paper's Section 5) and envelope sweeps on the model, with the monitor's checks."""
 
+import contextlib
+
 import pytest
 
 from freefall_studies.cases import StudyError
@@ -230,3 +232,51 @@ def test_batches_cover_every_case_once_in_order():
         assert [s for _, batch in batches for s in batch] == specs
         assert all(first == sum(len(b) for _, b in batches[:k]) for k, (first, _) in enumerate(batches))
         assert max(len(b) for _, b in batches) <= MAX_BATCH
+
+
+@pytest.mark.parametrize("signal_name", ["SIGINT", "SIGTERM", "SIGKILL"])
+def test_a_local_sweep_stopped_or_killed_leaves_no_worker_behind(signal_name):
+    """``freefall sweep`` on two local workers, stopped midway: Ctrl-C (SIGINT to its process group) ends it at
+    once (status 130, no traceback) and its workers with it; after SIGTERM or SIGKILL its workers end too."""
+    import os
+    import signal
+    import subprocess
+    import sys
+    import time
+
+    import psutil
+
+    sig = getattr(signal, signal_name)
+    argv = [sys.executable, "-m", "freefall_cli", "sweep", "--lhs", "100000", "--range", "airspeed=60:130"]
+    sweep = subprocess.Popen(
+        [*argv, "--workers", "2"],
+        stdout=subprocess.DEVNULL,
+        stderr=subprocess.PIPE,
+        text=True,
+        start_new_session=True,  # its own process group, as a shell gives a command
+        preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL),  # as a terminal leaves it
+    )
+    parent = psutil.Process(sweep.pid)
+    workers: list[psutil.Process] = []
+    try:
+        deadline = time.monotonic() + 60
+        while time.monotonic() < deadline and not (
+            len(workers) == 2 and all(w.cpu_times().user > 0.5 for w in workers)  # running cases
+        ):
+            workers = parent.children()
+            time.sleep(0.1)
+        assert len(workers) == 2, "the sweep never started its two workers"
+        if sig == signal.SIGINT:
+            os.killpg(sweep.pid, sig)
+        else:
+            sweep.send_signal(sig)
+        status = sweep.wait(timeout=30)  # (before: Ctrl-C waited for every case of the sweep)
+        _, alive = psutil.wait_procs(workers, timeout=10)
+        assert not alive, f"{len(alive)} workers left running after {signal_name} (they lived on for good before)"
+        assert status == (130 if sig == signal.SIGINT else -sig)
+        assert "Traceback" not in sweep.stderr.read()
+    finally:
+        for process in [parent, *workers]:
+            with contextlib.suppress(psutil.NoSuchProcess):
+                process.kill()
+        sweep.wait()
