@@ -107,6 +107,32 @@ def test_sweep_and_optimize_refuse_inconsistent_parameters(tmp_path):
 @pytest.mark.parametrize(
     ("argv", "words"),
     [
+        (["sweep", "--grid", "airspeed=60:100:2", "--workers", "-3"], ["--workers -3", "0 (every core) to 256"]),
+        (["sweep", "--lhs", "5", "--range", "airspeed=60:100", "--seed", "-1"], ["--seed -1", ">= 0"]),
+        (["sweep", "--lhs", "5", "--range", "airspeed=60:100", "--range", "airspeed=70:80"], ["airspeed", "twice"]),
+        (["sweep", "--grid", "roll-deg=0:5:2", "--grid", "roll=0:10:3"], ["roll", "twice"]),
+        (["sweep", "--grid", "airspeed=60:100:2.5"], ["airspeed", "POINTS 2.5", "whole number"]),
+        (["sweep", "--grid", "airspeed=60:100:2", "--scheduler", "nowhere"], ["--scheduler nowhere", "connect"]),
+        (["sweep", "--grid", "airspeed=60:100:2", "--scheduler", "tcp://127.0.0.1:1"], ["127.0.0.1:1", "connect"]),
+        (["optimize", "--max-iterations", "0"], ["--max-iterations 0", "1..10000"]),
+        (["simulate", "--params", "/"], ["--params /", "a directory"]),
+        (["rig", "--namespace", "/1abc"], ["--namespace '/1abc'", "starts with a number"]),
+        (["rig", "--namespace", "/rig a"], ["--namespace '/rig a'", "alphanumerics"]),
+    ],
+    ids=[
+        "sweep workers", "sweep seed", "axis twice", "axis twice in degrees", "grid points", "scheduler address",
+        "scheduler unreachable", "optimize iterations", "params directory", "namespace digit", "namespace space",
+    ],
+)  # fmt: skip
+def test_study_and_rig_options_out_of_their_range_are_refused(argv, words, monkeypatch):
+    monkeypatch.setenv("DASK_DISTRIBUTED__COMM__TIMEOUTS__CONNECT", "2s")  # an unreachable scheduler: Dask's 30 s
+    refused(freefall(*argv), *words)
+
+
+@pytest.mark.unit
+@pytest.mark.parametrize(
+    ("argv", "words"),
+    [
         # a million cases: refused after them, the call would time out
         (["sweep", "--lhs", "1000000", "--range", "airspeed=60:100", "--csv", "/proc/forbidden/cases.csv"], []),
         (["sweep", "--grid", "airspeed=60:100:1000", "--grid", "roll=0:10:1000", "--plot", "/proc/forbidden"], []),

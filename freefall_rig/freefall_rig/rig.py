@@ -56,6 +56,23 @@ def _ros_value(value: object) -> str:
     return str(value)
 
 
+def namespace_error(namespace: str) -> str | None:
+    """Why ``namespace`` cannot be a rig's, by ROS's rules as rclpy checks them; None when it can ("" or "/" is the
+    root namespace; a trailing "/" is dropped)."""
+    if not namespace:
+        return None
+    if not namespace.startswith("/"):
+        return "an absolute namespace, e.g. /rig_a"
+    from rclpy.exceptions import InvalidNamespaceException
+    from rclpy.validate_namespace import validate_namespace
+
+    try:
+        validate_namespace(namespace.rstrip("/") or "/")
+    except InvalidNamespaceException as err:  # its first line: "Invalid namespace: <reason>:"
+        return str(err).splitlines()[0].removeprefix("Invalid namespace: ").rstrip(":") + ", e.g. /rig_a"
+    return None
+
+
 class RigError(RuntimeError):
     """The rig could not start or a wait timed out (the message says which)."""
 
@@ -88,8 +105,9 @@ class Rig:
             raise ValueError(
                 f"keep_states=False in mode {mode!r}: fast mode only (a {mode} rig's states cost the sim little)"
             )
-        if namespace and not namespace.startswith("/"):
-            raise ValueError(f"namespace {namespace!r}: an absolute namespace, e.g. /rig_a")
+        reason = namespace_error(namespace)
+        if reason:
+            raise ValueError(f"namespace {namespace!r}: {reason}")
         self.mode = mode
         self.namespace = namespace.rstrip("/")  # "" = the root namespace
         self.domain = domain  # None: a domain leased for this rig alone

@@ -51,6 +51,8 @@ def parse_axis(text: str, degrees: bool = True) -> Axis:
     if len(values) not in (2, 3) or not all(math.isfinite(v) for v in values):
         raise StudyError(f"axis {text!r}: expected NAME=LOW:HIGH[:POINTS]")
     low, high = values[0], values[1]
+    if len(values) == 3 and not values[2].is_integer():
+        raise StudyError(f"axis {name}: POINTS {values[2]:g} is not a whole number")
     points = int(values[2]) if len(values) == 3 else 3
     if low > high:
         raise StudyError(f"axis {name}: empty range [{low:g}, {high:g}] (low above high)")
@@ -80,8 +82,18 @@ def case_of(values: Mapping[str, float]) -> CaseSpec:
     return CaseSpec(tuple(overrides), tuple(flight))
 
 
+def _distinct(axes: Sequence[Axis]) -> None:
+    """StudyError naming an axis given twice (its cases would repeat, or the later range replace the first)."""
+    seen: set[str] = set()
+    for axis in axes:
+        if axis.name in seen:
+            raise StudyError(f"axis {axis.name}: given twice")
+        seen.add(axis.name)
+
+
 def grid_cases(axes: Sequence[Axis]) -> list[dict[str, float]]:
     """Every combination of the axes' grid points."""
+    _distinct(axes)
     mesh = np.meshgrid(*[a.grid() for a in axes], indexing="ij")
     return [{a.name: float(m.flat[i]) for a, m in zip(axes, mesh)} for i in range(mesh[0].size)]
 
@@ -90,6 +102,7 @@ def lhs_cases(axes: Sequence[Axis], count: int, seed: int) -> list[dict[str, flo
     """``count`` Latin-hypercube samples over the axes' ranges (scipy.stats.qmc, seeded)."""
     from scipy.stats import qmc
 
+    _distinct(axes)
     sample = qmc.LatinHypercube(d=len(axes), seed=seed).random(count)
     scaled = qmc.scale(sample, [a.low for a in axes], [a.high for a in axes]) if axes else sample
     return [{a.name: float(row[j]) for j, a in enumerate(axes)} for row in scaled]
@@ -176,7 +189,11 @@ def run_sweep(
     if scheduler:
         from dask.distributed import Client, as_completed
 
-        with Client(scheduler) as client:
+        try:
+            client = Client(scheduler)
+        except (OSError, ValueError, TypeError) as err:  # unreachable (after Dask's connect timeout), or no address
+            raise StudyError(f"--scheduler {scheduler}: cannot connect ({err})") from None
+        with client:
             slots = sum(client.nthreads().values()) or 1
             batches = batched(specs, slots)
             futures = {client.submit(evaluate_batch, job, batch, pure=False): first for first, batch in batches}
@@ -194,9 +211,9 @@ def run_sweep(
         others = set(multiprocessing.active_children())
         pool = ProcessPoolExecutor(processes, initializer=_start_worker, initargs=(os.getpid(),))
         try:
-            futures = {pool.submit(evaluate_batch, job, batch): first for first, batch in batched(specs, processes)}
-            for future in local_completed(futures):
-                finished(futures[future], future.result())
+            submitted = {pool.submit(evaluate_batch, job, batch): first for first, batch in batched(specs, processes)}
+            for done_batch in local_completed(submitted):
+                finished(submitted[done_batch], done_batch.result())
         except BaseException:  # Ctrl-C, or a case that raised: the cases not run yet are not run
             # (leaving the pool's block would wait for every case submitted: Ctrl-C ran the whole sweep on)
             pool.shutdown(wait=False, cancel_futures=True)

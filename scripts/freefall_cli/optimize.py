@@ -14,6 +14,9 @@ if TYPE_CHECKING:
     from freefall_studies.optimization import OptimizationResult, Study
 
 
+MAX_ITERATIONS = 10_000
+
+
 def register(subparsers: argparse._SubParsersAction) -> None:
     """Add the subcommand."""
     p = subparsers.add_parser(
@@ -61,7 +64,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         metavar="IDS",
         help="gears released in each run (default: as the study; the paper's study releases the nose gear)",
     )
-    p.add_argument("--max-iterations", type=int, default=40)
+    p.add_argument("--max-iterations", type=int, default=40, help=f"1..{MAX_ITERATIONS} (default 40)")
     p.add_argument("--json", action="store_true", help="print the result as JSON")
     p.add_argument("--plot", metavar="DIR", help="kinetic energy vs time at each iteration (paper, Fig. 8)")
     p.set_defaults(handler=run)
@@ -80,6 +83,8 @@ def build_study(args: argparse.Namespace) -> Study:
     )
 
     try:
+        if not 1 <= args.max_iterations <= MAX_ITERATIONS:
+            raise StudyError(f"--max-iterations {args.max_iterations}: allowed 1..{MAX_ITERATIONS}")
         study = load_study(args.study) if args.study else paper_study(tied=not args.untie)
         if args.var:
             study.variables = [parse_variable(v) for v in args.var]

@@ -105,8 +105,11 @@ def requested_domain(args: argparse.Namespace) -> int | None:
             ) from None
     if domain is not None and not 0 <= domain <= MAX_DOMAIN_ID:
         raise CliError(f"--domain {domain}: allowed 0..{MAX_DOMAIN_ID}")
-    if args.namespace and not args.namespace.startswith("/"):
-        raise CliError(f"--namespace {args.namespace!r}: an absolute namespace, e.g. /rig_a")
+    from freefall_rig.rig import namespace_error
+
+    reason = namespace_error(args.namespace)
+    if reason:
+        raise CliError(f"--namespace {args.namespace!r}: {reason}")
     return domain
 
 

@@ -51,7 +51,8 @@ def load_model_inputs(args: argparse.Namespace) -> tuple[ParameterSet, FlightCon
     try:
         overrides = dict(parse_assignment(a) for a in args.assignments)
         if args.params is not None and not Path(args.params).is_file():
-            raise CliError(f"--params {args.params}: no such file")
+            what = "is a directory, not a file" if Path(args.params).is_dir() else "no such file"
+            raise CliError(f"--params {args.params}: {what}")
         params = load_parameters(args.params, overrides, "--set")
         from freefall_sim.model import cross_check  # builds the model: imports numba (a bad value is told first)
 

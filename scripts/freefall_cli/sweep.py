@@ -16,6 +16,9 @@ if TYPE_CHECKING:
     from freefall_studies.sweep import Axis
 
 
+MAX_WORKERS = 256  # local worker processes at most
+
+
 def register(subparsers: argparse._SubParsersAction) -> None:
     """Add the subcommand."""
     p = subparsers.add_parser(
@@ -38,7 +41,9 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     p.add_argument("--seed", type=int, default=20261214, help="sampling seed (default fixed: reproducible)")
     p.add_argument("--params", metavar="FILE", help="parameter YAML")
     p.add_argument("--set", action="append", default=[], dest="assignments", metavar="KEY=VALUE")
-    p.add_argument("--workers", type=int, default=0, help="local processes (0 = every core, 1 = serial)")
+    p.add_argument(
+        "--workers", type=int, default=0, help=f"local processes (0 = every core, 1 = serial; at most {MAX_WORKERS})"
+    )
     p.add_argument("--scheduler", metavar="ADDRESS", help="run on the Dask cluster at ADDRESS instead")
     p.add_argument("--json", action="store_true", help="print the whole study as JSON")
     p.add_argument("--csv", metavar="FILE", help="one row per case")
@@ -70,6 +75,8 @@ def run(args: argparse.Namespace) -> int:
     from freefall_studies.sweep import grid_cases, lhs_cases, parse_axis, run_sweep, worst_cases
 
     try:
+        if not 0 <= args.workers <= MAX_WORKERS:
+            raise StudyError(f"--workers {args.workers}: allowed 0 (every core) to {MAX_WORKERS}")
         overrides = dict(parse_assignment(a) for a in args.assignments)
         cross_check(load_parameters(args.params, overrides, "--set"))
         if args.lhs is not None:
@@ -77,6 +84,8 @@ def run(args: argparse.Namespace) -> int:
                 raise StudyError("use either --grid or --lhs with --range, not both")
             if args.lhs < 1 or args.lhs > 1_000_000:
                 raise StudyError(f"--lhs {args.lhs}: allowed 1..1000000")
+            if args.seed < 0:
+                raise StudyError(f"--seed {args.seed}: allowed >= 0")
             axes = [parse_axis(r) for r in args.ranges]
             if not axes:
                 raise StudyError("--lhs needs at least one --range NAME=LOW:HIGH")
@@ -92,14 +101,17 @@ def run(args: argparse.Namespace) -> int:
     csv_file = output_file(args.csv, "--csv") if args.csv else None
     plot_dir = output_dir(args.plot, "--plot") if args.plot and design == "grid" and len(axes) >= 2 else None
     began = time.perf_counter()
-    result = run_sweep(
-        points,
-        params_file=args.params,
-        overrides=overrides,
-        workers=args.workers,
-        scheduler=args.scheduler,
-        progress=None if args.json else _Progress(),
-    )
+    try:
+        result = run_sweep(
+            points,
+            params_file=args.params,
+            overrides=overrides,
+            workers=args.workers,
+            scheduler=args.scheduler,
+            progress=None if args.json else _Progress(),
+        )
+    except StudyError as err:  # a scheduler that cannot be reached
+        raise CliError(str(err)) from None
     wall = time.perf_counter() - began
     worst = worst_cases(result)
     failed = sum(not all(g["passed"] for g in c["gears"].values()) for c in result.cases)
