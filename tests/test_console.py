@@ -113,6 +113,8 @@ def test_console_listens_on_loopback_only_and_obeys_only_its_own_page(console):
     # the console's own page is obeyed, and a bad command is refused naming what is wrong
     assert socket_status(url, f"http://127.0.0.1:{port}") == 101
     assert post(url, {"op": "release", "gears": ["tail_gear"]}, f"http://127.0.0.1:{port}") == 400
+    for op in (["release"], {"release": True}, None, 3):  # (a list or an object as the op was a server error, 500)
+        assert post(url, {"op": op}, f"http://127.0.0.1:{port}") == 400
     assert post(url, {"op": "release", "gears": ["nose_gear"]}, f"http://localhost:{port}") == 200
     rig.client.wait_for(lambda: rig.client.latest().gears[0].phase != 0, 10, "the nose gear released")
 

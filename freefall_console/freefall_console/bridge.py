@@ -226,7 +226,7 @@ class ConsoleBridge(Node):
             "reset": self._do_reset,
             "record": self._do_record,
         }
-        if op not in handlers:
+        if not isinstance(op, str) or op not in handlers:  # (a list or an object is no key: it raised TypeError)
             raise CommandError(f"op {op!r}: allowed {', '.join(handlers)}")
         topic = {"release": names.CMD_RELEASE, "flight": names.CMD_FLIGHT_CONDITION, "fault": names.CMD_FAULT}.get(op)
         if topic is not None and not self.sim_listens(topic):
