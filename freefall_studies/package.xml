@@ -15,6 +15,7 @@
   <!-- dask[distributed] (the sweeps' cluster backend) has no rosdep key: setup/requirements.txt installs it
        from PyPI. -->
 
+  <test_depend>python3-psutil</test_depend>
   <test_depend>python3-pytest</test_depend>
 
   <export>
