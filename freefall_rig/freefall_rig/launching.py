@@ -12,7 +12,6 @@
 from __future__ import annotations
 
 import contextlib
-import ctypes
 import fcntl
 import os
 import random
@@ -26,6 +25,8 @@ from collections.abc import Callable, Sequence
 from pathlib import Path
 from typing import IO, TYPE_CHECKING
 
+from freefall_common.processes import end_with_parent
+
 if TYPE_CHECKING:
     from rclpy.node import Node
 
@@ -34,8 +35,6 @@ if TYPE_CHECKING:
 LEASABLE_DOMAINS: tuple[int, ...] = tuple(d for d in range(1, 102) if d != 73)
 MAX_DOMAIN_ID = 232  # the highest ROS domain id on Linux (UDP port arithmetic of DDS)
 LOCK_DIR = Path(tempfile.gettempdir()) / "freefall-ros-domains"
-
-_PR_SET_PDEATHSIG = 1
 
 
 def node_executable(package: str, executable: str) -> str:
@@ -95,11 +94,6 @@ def lease_domain(domain_id: int | None = None) -> DomainLease:
     raise DomainBusy(f"all {len(candidates)} leasable ROS domain ids are in use on this machine")
 
 
-def _die_with_parent() -> None:
-    """In the child before exec: get SIGKILL when the parent dies (Linux prctl PR_SET_PDEATHSIG)."""
-    ctypes.CDLL(None, use_errno=True).prctl(_PR_SET_PDEATHSIG, signal.SIGKILL)
-
-
 class NodeProcess:
     """A node (or any command) run as a subprocess on a given ROS domain.
 
@@ -133,7 +127,7 @@ class NodeProcess:
                 stdout=log,
                 stderr=subprocess.STDOUT,
                 start_new_session=True,
-                preexec_fn=_die_with_parent,
+                preexec_fn=end_with_parent,
             )
         return self
 

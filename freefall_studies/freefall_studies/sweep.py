@@ -6,7 +6,6 @@ from __future__ import annotations
 import math
 import os
 import signal
-import sys
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
 from typing import Any
@@ -16,6 +15,7 @@ import numpy as np
 from freefall_common.flight import FLIGHT_FIELDS
 from freefall_common.gears import DEFAULT_LIMITS
 from freefall_common.limits import GearLimits
+from freefall_common.processes import end_with_parent
 from freefall_sim.model import load_parameters
 from freefall_studies.cases import CaseSpec, StudyError, evaluate_case
 
@@ -129,19 +129,13 @@ def evaluate_batch(job: Callable[[CaseSpec], dict], specs: list[CaseSpec]) -> li
     return [job(spec) for spec in specs]
 
 
-PR_SET_PDEATHSIG = 1  # prctl option (linux/prctl.h): a signal the kernel sends this process when its parent ends
-
-
 def _start_worker(parent: int) -> None:
     """A local worker's initializer. The kernel kills the worker when the process that started it ends, however
     that ends (SIGTERM, SIGKILL, a crash): a killed sweep's workers lived on for good, idle, each holding the
     pool's pipes open for the others (none ever reads an end of file) and the model's ~0.5 GB. Ctrl-C is the
     parent's to handle (it stops the workers): in a worker it would end the case it runs, or print a traceback."""
     signal.signal(signal.SIGINT, signal.SIG_IGN)
-    if sys.platform.startswith("linux"):
-        import ctypes
-
-        ctypes.CDLL(None, use_errno=True).prctl(PR_SET_PDEATHSIG, signal.SIGKILL)
+    end_with_parent()
     if os.getppid() != parent:  # it ended before the request was made
         os._exit(1)
 
