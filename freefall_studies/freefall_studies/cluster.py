@@ -17,6 +17,8 @@ import time
 from collections.abc import Iterator
 from pathlib import Path
 
+from freefall_common.processes import end_with_parent
+
 START_TIMEOUT = 60.0  # s for the scheduler to write its address and the workers to join
 
 
@@ -47,6 +49,7 @@ def loopback_cluster(workers: int) -> Iterator[str]:
                 env=env,
                 stdout=subprocess.DEVNULL,
                 stderr=subprocess.DEVNULL,
+                preexec_fn=end_with_parent,
             )
         ]
         try:
@@ -63,6 +66,7 @@ def loopback_cluster(workers: int) -> Iterator[str]:
                     env=env,
                     stdout=subprocess.DEVNULL,
                     stderr=subprocess.DEVNULL,
+                    preexec_fn=end_with_parent,
                 )
             )
             with Client(address) as client:
