@@ -1,6 +1,7 @@
 """The launch-free test harness: private domains, in-process and subprocess nodes, guaranteed teardown,
 and DDS confined to loopback."""
 
+import contextlib
 import os
 import signal
 import subprocess
@@ -315,6 +316,41 @@ def test_node_dies_with_a_killed_test_run(pytester):
     finally:
         run.kill()
         run.wait()
+
+
+@pytest.mark.parametrize(
+    ("argv", "started"),
+    [
+        (["bench", "model", "--load", "2", "--min-seconds", "60"], 2),  # its two busy loops
+        (["console", "--with-rig", "fast", "--port", "0"], 3),  # the rig's two nodes and the console's
+    ],
+    ids=["bench's CPU load", "console with a rig"],
+)
+def test_a_killed_command_leaves_none_of_its_processes_behind(tmp_path, argv, started):
+    """SIGKILL (no handler runs): every process the command started ends too. The busy loops of ``bench --load``
+    spun on for good before, and the console's node kept its port."""
+    env = {**os.environ, "FREEFALL_ROOT": str(tmp_path)}  # the console's recording goes to <root>/runs
+    command = subprocess.Popen(
+        [sys.executable, "-m", "freefall_cli", *argv], env=env, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL
+    )
+    children: list[psutil.Process] = []
+    try:
+
+        def all_started() -> bool:
+            children[:] = psutil.Process(command.pid).children(recursive=True)
+            return len(children) >= started
+
+        assert wait_for(all_started, timeout=60.0), f"{len(children)} of {started} processes started"
+        command.kill()
+        command.wait()
+        _, alive = psutil.wait_procs(children, timeout=20)
+        assert not alive, [" ".join(p.cmdline())[:80] for p in alive]
+    finally:
+        command.kill()
+        command.wait()
+        for child in children:
+            with contextlib.suppress(psutil.NoSuchProcess):
+                child.kill()
 
 
 def test_the_bench_latency_baseline_answers_a_release_at_once(node_process, ros_domain):

@@ -9,6 +9,8 @@
 - :mod:`freefall_common.names`: node, topic and service names, message types, stepping modes.
 - :mod:`freefall_common.yamlfile`: strict reading of the rig's YAML files (UTF-8, no duplicate keys).
 - :mod:`freefall_common.summary`: the per-gear result object of ``freefall simulate``, ``replay`` and ``rig``.
+- :mod:`freefall_common.threads` and :mod:`freefall_common.processes`: the rig's threads named at the OS level,
+  and child processes that end with the process that started them.
 - :mod:`freefall_common.ros`: the nodes' shared rclpy helpers; :mod:`freefall_common.reader`: subscriptions
   served off rclpy's executor (the only two modules here that import ROS).
 

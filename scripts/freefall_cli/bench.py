@@ -17,6 +17,8 @@ from collections.abc import Callable, Iterator
 from pathlib import Path
 from typing import TYPE_CHECKING
 
+from freefall_common.processes import end_with_parent
+
 if TYPE_CHECKING:
     from freefall_rig.client import RigClient
     from freefall_rig.launching import DomainLease, NodeProcess
@@ -62,7 +64,10 @@ def register(subparsers: argparse._SubParsersAction) -> None:
 def cpu_load(processes: int) -> Iterator[None]:
     """``processes`` busy loops (each a whole core) for the duration of the block; stopped after it."""
     hogs = [
-        subprocess.Popen([sys.executable, "-c", "while True: pass"], stdout=subprocess.DEVNULL)
+        # each ends with this process, however it ends: a killed benchmark left them spinning for good
+        subprocess.Popen(
+            [sys.executable, "-c", "while True: pass"], stdout=subprocess.DEVNULL, preexec_fn=end_with_parent
+        )
         for _ in range(processes)
     ]
     try:
@@ -266,7 +271,8 @@ print(json.dumps(sorted(late)))
 def _bare_thread(ticks: int) -> subprocess.Popen:
     """A process that only wakes on a 100 Hz schedule as the sim's realtime loop does (an Event wait until each
     due time) and prints its sorted lateness (s): what this machine gives any such thread."""
-    return subprocess.Popen([sys.executable, "-c", BARE_THREAD.format(ticks=ticks)], stdout=subprocess.PIPE, text=True)
+    code = BARE_THREAD.format(ticks=ticks)
+    return subprocess.Popen([sys.executable, "-c", code], stdout=subprocess.PIPE, text=True, preexec_fn=end_with_parent)
 
 
 def _lone_fast_extension(client: RigClient) -> dict:
@@ -676,6 +682,7 @@ def _transport_floor(readers: int, repeat: int, ticks: int = FLOOR_TICKS) -> dic
                     text=True,
                     timeout=180,
                     check=True,
+                    preexec_fn=end_with_parent,
                 )
                 runs.append(json.loads(done.stdout.splitlines()[-1]))
         finally:

@@ -7,6 +7,7 @@ import os
 import subprocess
 
 from freefall_cli.common import CliError
+from freefall_common.processes import end_with_parent
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:
@@ -73,7 +74,9 @@ def _with_rig(args: argparse.Namespace, argv: list[str], domain: int | None) -> 
             args.with_rig, bag_dir=out / "bag", namespace=args.namespace, domain=domain, sim_params=sim_params
         ) as rig:
             print(f"rig: {args.with_rig} mode on ROS domain {rig.domain_id}, recording to {rig.bag}", flush=True)
-            console = subprocess.Popen(argv, env=dict(os.environ, ROS_DOMAIN_ID=str(rig.domain_id)))
+            console = subprocess.Popen(  # (it ends with this process, as the rig's nodes do)
+                argv, env=dict(os.environ, ROS_DOMAIN_ID=str(rig.domain_id)), preexec_fn=end_with_parent
+            )
             try:
                 return console.wait()
             except KeyboardInterrupt:
