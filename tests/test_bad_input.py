@@ -252,6 +252,29 @@ def test_the_monitor_refuses_to_start_with_a_bad_parameter_naming_it(node_proces
     start_refused(node_process, [MONITOR, "--ros-args", *[a for p in params for a in ("-p", p)]], *words)
 
 
+@pytest.mark.parametrize(
+    ("node", "value"),
+    [("sim", "abc"), ("monitor", "233"), ("console", "-1")],  # not a number, above 232, below 0
+)
+def test_a_node_refuses_to_start_on_a_ros_domain_id_that_names_no_domain(tmp_path, node, value):
+    """rcl refused "abc" with a traceback, Fast DDS "233" with error lines and exit 1; "-1" ran on a domain."""
+    argv = {"sim": [SIM], "monitor": [MONITOR], "console": [node_executable(*names.CONSOLE_EXECUTABLE)]}[node]
+    result = subprocess.run(
+        argv, env={**os.environ, "ROS_DOMAIN_ID": value}, capture_output=True, text=True, timeout=60, cwd=tmp_path
+    )
+    text = result.stdout + result.stderr
+    assert result.returncode == 2, text
+    assert "Traceback" not in text, text
+    line = next(line for line in text.splitlines() if "refusing to start" in line)
+    assert f"ROS_DOMAIN_ID={value!r}" in line and "0..232" in line, line
+
+
+@pytest.mark.unit
+def test_bag_play_refuses_a_ros_domain_id_that_names_no_domain(tmp_path, monkeypatch):
+    monkeypatch.setenv("ROS_DOMAIN_ID", "rig_a")
+    refused(freefall("bag", "play", str(tmp_path)), "ROS_DOMAIN_ID='rig_a'", "0..232")
+
+
 def test_the_sim_refuses_bad_run_time_parameter_changes_counts_them_and_keeps_going(node_process, ros_domain):
     node_process([SIM, "--ros-args", "-p", "mode:=fast"], name="sim")
     client = RigClient(ros_domain)

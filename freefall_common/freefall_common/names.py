@@ -9,6 +9,22 @@ Services are private to their node (``~/reset``); a client in the rig's namespac
 
 from __future__ import annotations
 
+# ROS domain ids go from 0 to this on Linux (above it, DDS's port arithmetic leaves the UDP port range).
+MAX_DOMAIN_ID = 232
+
+
+def domain_error(value: str | None) -> str | None:
+    """Why ``value`` (ROS_DOMAIN_ID as set) names no ROS domain; None when it does, or is unset or empty (ROS's
+    default domain)."""
+    if not value:
+        return None
+    try:
+        domain = int(value)
+    except ValueError:
+        domain = -1
+    return None if 0 <= domain <= MAX_DOMAIN_ID else f"ROS_DOMAIN_ID={value!r}: a whole number 0..{MAX_DOMAIN_ID}"
+
+
 SIM_NODE = "freefall_sim"
 MONITOR_NODE = "freefall_monitor"
 CONSOLE_NODE = "freefall_console"

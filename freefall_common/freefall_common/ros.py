@@ -26,6 +26,7 @@ from rclpy.publisher import Publisher
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 from rclpy.subscription import Subscription
 
+from freefall_common import names
 from freefall_common.stamps import split
 from freefall_common.threads import NamedThread
 
@@ -235,6 +236,10 @@ def run_node(
     The executor spins on a thread of its own (see NODE_SPIN_PERIOD). A signal only asks the spin to stop: the
     callback running when it arrives completes (rclpy's own handler would raise KeyboardInterrupt inside it, e.g.
     between publishing a message and recording it)."""
+    reason = names.domain_error(os.environ.get("ROS_DOMAIN_ID"))
+    if reason:  # (rcl's own refusal is a traceback, or for a domain over 232 Fast DDS's error lines)
+        print(f"{label}: refusing to start: {reason}", flush=True)
+        return 2
     rclpy.init(args=args, signal_handler_options=rclpy.SignalHandlerOptions.NO)
     running = threading.Event()
     running.set()

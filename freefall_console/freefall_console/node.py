@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import argparse
 import asyncio
+import os
 import signal
 import sys
 import threading
@@ -17,6 +18,7 @@ import threading
 import rclpy
 from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 
+from freefall_common import names
 from freefall_console.bridge import ConsoleBridge
 from freefall_console.server import Console
 
@@ -57,6 +59,10 @@ def main(argv: list[str] | None = None) -> int:
     all_args = sys.argv if argv is None else argv
     own = rclpy.utilities.remove_ros_args(all_args)[1:]
     args = parse(own)
+    reason = names.domain_error(os.environ.get("ROS_DOMAIN_ID"))
+    if reason:
+        print(f"console: refusing to start: {reason}", flush=True)
+        return 2
     rclpy.init(args=all_args, signal_handler_options=rclpy.SignalHandlerOptions.NO)
     bridge = ConsoleBridge()
     executor = SingleThreadedExecutor()

@@ -25,6 +25,7 @@ from collections.abc import Callable, Sequence
 from pathlib import Path
 from typing import IO, TYPE_CHECKING
 
+from freefall_common.names import MAX_DOMAIN_ID
 from freefall_common.processes import end_with_parent
 
 if TYPE_CHECKING:
@@ -33,7 +34,6 @@ if TYPE_CHECKING:
 # ROS 2 advises domain ids 0..101 on Linux (higher ids collide with ephemeral ports). 73 is the rig's default
 # (setup/env.sh) for interactive use; leased ids avoid it.
 LEASABLE_DOMAINS: tuple[int, ...] = tuple(d for d in range(1, 102) if d != 73)
-MAX_DOMAIN_ID = 232  # the highest ROS domain id on Linux (UDP port arithmetic of DDS)
 LOCK_DIR = Path(tempfile.gettempdir()) / "freefall-ros-domains"
 
 

@@ -5,12 +5,14 @@ from __future__ import annotations
 import argparse
 import json
 import math
+import os
 import sys
 from collections.abc import Callable
 from pathlib import Path
 from typing import TYPE_CHECKING
 
 from freefall_cli.common import CliError, output_dir
+from freefall_common import names
 
 if TYPE_CHECKING:
     import threading
@@ -370,6 +372,9 @@ def run_play(args: argparse.Namespace) -> int:
         raise CliError(f"--rate {args.rate:g}: allowed [0.01, 1000]")
     if not 0.0 <= wait <= 3600.0:
         raise CliError(f"--wait {wait:g}: allowed [0, 3600] s")
+    reason = names.domain_error(os.environ.get("ROS_DOMAIN_ID"))
+    if reason:
+        raise CliError(reason)
     try:
         found, scan = load_messages(bag, args.topics, args.start)
     except PlayError as err:

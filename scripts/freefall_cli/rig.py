@@ -93,16 +93,14 @@ def requested_domain(args: argparse.Namespace) -> int | None:
     """The domain the user asked for (--domain, or ROS_DOMAIN_ID set before the rig's environment), or None."""
     import os
 
-    from freefall_rig.launching import MAX_DOMAIN_ID
+    from freefall_common.names import MAX_DOMAIN_ID, domain_error
 
     domain = args.domain
     if domain is None and os.environ.get("FREEFALL_DOMAIN_GIVEN"):
-        try:
-            domain = int(os.environ["ROS_DOMAIN_ID"])
-        except ValueError:
-            raise CliError(
-                f"ROS_DOMAIN_ID={os.environ['ROS_DOMAIN_ID']!r}: a whole number 0..{MAX_DOMAIN_ID}"
-            ) from None
+        reason = domain_error(os.environ["ROS_DOMAIN_ID"])
+        if reason:
+            raise CliError(reason)
+        domain = int(os.environ["ROS_DOMAIN_ID"])
     if domain is not None and not 0 <= domain <= MAX_DOMAIN_ID:
         raise CliError(f"--domain {domain}: allowed 0..{MAX_DOMAIN_ID}")
     from freefall_rig.rig import namespace_error
