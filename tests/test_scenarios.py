@@ -356,6 +356,20 @@ def test_bad_scenarios_are_refused_with_line_and_field(tmp_path, text, words):
         assert word in str(err.value)
 
 
+@pytest.mark.unit
+def test_numbers_with_an_exponent_are_numbers_in_a_scenario(tmp_path):
+    """YAML 1.1 reads 2e0 (no dot) and 8.0e1 (an unsigned exponent) as text: such a scenario was refused with
+    "'at' must be a finite number, not '2e0'". Quoted, a number stays text, and is refused."""
+    path = tmp_path / "exp.yaml"
+    path.write_text("timeline:\n  - {at: 2e0, release: all}\nflight_condition: {true_airspeed: 8.0e1}\n")
+    scenario = load_scenario(path)
+    assert [event.at for event in scenario.timeline] == [2.0]
+    assert scenario.flight_condition == {"true_airspeed": 80.0}
+    path.write_text("timeline:\n  - {at: '2e0', release: all}\n")
+    with pytest.raises(ScenarioError, match="'at' must be a finite number"):
+        load_scenario(path)
+
+
 def test_cli_refuses_a_bad_scenario_before_starting_anything(tmp_path):
     path = tmp_path / "bad.yaml"
     path.write_text("timeline:\n  - {at: 1, release: [tail_gear]}\n")

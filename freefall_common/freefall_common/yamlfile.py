@@ -3,6 +3,7 @@ twice in a mapping. Every refusal names the file (and the line); no ROS import."
 
 from __future__ import annotations
 
+import re
 from pathlib import Path
 from typing import Any
 
@@ -33,6 +34,16 @@ class StrictLoader(_SAFE_LOADER):  # type: ignore[valid-type,misc]  # chosen at 
                 )
             seen[key] = line
         return super().construct_mapping(node, deep=deep)
+
+
+# PyYAML reads YAML 1.1, where a number with an exponent is a float only with a dot and a signed exponent
+# (0.55e-3): 5e-4, 1e9 and 1.0e9 were text, and a scenario's ``at: 1e3`` was refused as "not a number". The rig's
+# files read them as YAML 1.2 does, as floats (quoted, they stay text).
+StrictLoader.add_implicit_resolver(
+    "tag:yaml.org,2002:float",
+    re.compile(r"^[-+]?(?:[0-9][0-9_]*(?:\.[0-9_]*)?|\.[0-9_]+)[eE][-+]?[0-9]+$"),
+    list("-+0123456789."),
+)
 
 
 def read_text(path: Path) -> str:
