@@ -119,6 +119,25 @@ def test_live_verdict_and_replay_of_its_bag_agree_exactly(nodes):
     assert damaged["report"]["summary"].startswith("DAMAGED RECORDING")
 
 
+def test_a_record_request_that_cannot_start_leaves_the_recording_going(node_process, ros_domain, tmp_path):
+    """A new recording where none can be made (an unwritable path, the current bag's own path): refused, and the
+    current recording goes on (the monitor closed it first, and recorded nothing more)."""
+    node_process([str(MONITOR), *ros_args(bag_dir=str(tmp_path))], name="monitor")
+    client = RigClient(ros_domain)
+    try:
+        client.wait_for(lambda: client.node.count_publishers(names.INDICATION) > 0, 20, "freefall_monitor")
+        service = names.service_of(names.MONITOR_NODE, names.RECORD)
+        bag = tmp_path / "bag"
+        assert client.call(Record, service, Record.Request(path=str(bag), start=True)).success
+        for path in ("/proc/forbidden/bag", str(bag)):
+            refused = client.call(Record, service, Record.Request(path=path, start=True))
+            assert not refused.success and f"still recording to {bag}" in refused.message, refused.message
+        stopped = client.call(Record, service, Record.Request(start=False))
+        assert stopped.success and stopped.path == str(bag), stopped.message
+    finally:
+        client.close()
+
+
 def test_bag_opens_with_an_independent_reader_and_holds_every_tick(nodes):
     from mcap.reader import make_reader
     from mcap_ros2.decoder import DecoderFactory

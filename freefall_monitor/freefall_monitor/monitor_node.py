@@ -252,14 +252,16 @@ class MonitorNode(Node):
 
     # ----- recording ------------------------------------------------------------------------------
     def start_recording(self, path: Path | None) -> Path:
-        """Start a new recording (at ``path``, or a timestamped one under bag_dir); stops the current one."""
-        self.stop_recording()
+        """Start a new recording (at ``path``, or a timestamped one under bag_dir), then close the current one. A
+        new one that cannot start (RecorderError, OSError) leaves the current one recording: closed first, a bad
+        path in a record request ended the recording for good."""
         if path is None:
             stamp = datetime.now(UTC).strftime("%Y%m%dT%H%M%S_%f")
             path = self.bag_dir / f"freefall_{stamp}"
         recorder = BagRecorder(
             path, storage=self.storage, split_duration=self.split_duration, split_size=int(self.split_size * 2**20)
         )
+        self.stop_recording()
         for topic in RECORDED_TOPICS:
             recorder.add_topic(self.resolve_topic_name(topic), names.TOPIC_TYPES[topic], self._offered_qos(topic))
         self.recorder = recorder
@@ -291,7 +293,8 @@ class MonitorNode(Node):
                 response.message = "stopped" if path else "was not recording"
                 response.path = str(path or "")
         except (OSError, RecorderError) as err:
-            response.success, response.message = False, f"cannot record: {err}"
+            still = f"; still recording to {self.recorder.path}" if self.recorder is not None else ""
+            response.success, response.message = False, f"cannot record: {err}{still}"
         return response
 
     def _offered_qos(self, topic: str) -> list[dict[str, Any]]:
