@@ -261,7 +261,7 @@ def test_a_local_sweep_stopped_or_killed_leaves_no_worker_behind(signal_name):
     try:
         deadline = time.monotonic() + 60
         while time.monotonic() < deadline and not (
-            len(workers) == 2 and all(w.cpu_times().user > 0.5 for w in workers)  # running cases
+            len(workers) == 2 and all(w.cpu_times().user > 0.2 for w in workers)  # running cases
         ):
             workers = parent.children()
             time.sleep(0.1)
