@@ -99,13 +99,17 @@ def recording_files(path: Path) -> tuple[str, list[Path]]:
             info = yaml.safe_load(metadata.read_text())["rosbag2_bagfile_information"]
             storage = str(info["storage_identifier"])
             files = [path / Path(name).name for name in info["relative_file_paths"]]
-        except (OSError, yaml.YAMLError, KeyError, TypeError) as err:
+        except (OSError, UnicodeDecodeError, yaml.YAMLError, KeyError, TypeError) as err:
+            reason = " ".join(str(err).split())  # (yaml's errors span lines, with a caret under the column)
             raise RecordingError(
-                f"{metadata}: not a rosbag2 metadata file ({err}); try: freefall bag recover {path}"
+                f"{metadata}: not a rosbag2 metadata file ({reason}); try: freefall bag recover {path}"
             ) from None
         missing = [f.name for f in files if not f.exists()]
         if missing:
-            raise RecordingError(f"{path}: files listed in {METADATA} are missing: {', '.join(missing)}")
+            raise RecordingError(
+                f"{path}: files listed in {METADATA} are missing: {', '.join(missing)}; "
+                f"try: freefall bag recover {path}"
+            )
         return storage, files
     for storage, extension in EXTENSIONS.items():
         files = sorted(path.glob(f"*{extension}"), key=lambda f: (len(f.name), f.name))

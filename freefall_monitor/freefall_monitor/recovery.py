@@ -3,7 +3,8 @@
 Each mcap file that was not closed, or that has damage, is rewritten with the mcap library from every message
 that can be read (:mod:`freefall_monitor.reading`: chunk CRCs checked, compressed chunks included); the
 original is kept beside it as ``<file>.damaged`` (not part of the bag). Then ``metadata.yaml`` is written
-afresh from the files, as rosbag2 writes it. A recording that needs nothing is left as it is. sqlite3 files are
+afresh from the files, as rosbag2 writes it; one that could not be read, or that lists files that are not there,
+is rewritten too (kept as ``metadata.yaml.damaged``). A recording that needs nothing is left as it is. sqlite3 files are
 committed only when closed: an open one is lost with its recorder and cannot be recovered.
 """
 
@@ -22,12 +23,16 @@ from freefall_monitor.reading import Damage, FileScan, RecordingError, recording
 from freefall_monitor.recorder import CHUNK_SIZE
 
 
-def _mcap_files(path: Path) -> list[Path]:
+def _mcap_files(path: Path) -> tuple[list[Path], bool]:
+    """The recording's mcap files in order, and whether its metadata.yaml lists them (one that cannot be read, lists
+    files that are missing, or is missing does not)."""
+    listed = True
     try:
         storage, files = recording_files(path)
     except RecordingError:
         if not path.is_dir():
             raise
+        listed = False
         files = sorted(path.glob("*.mcap"), key=lambda f: (len(f.name), f.name))
         storage = "mcap" if files else ("sqlite3" if list(path.glob("*.db3")) else "")
     if storage == "sqlite3":
@@ -36,7 +41,7 @@ def _mcap_files(path: Path) -> list[Path]:
         )
     if not files:
         raise RecordingError(f"{path}: no mcap file to recover")
-    return files
+    return files, listed
 
 
 def _rewrite(file: Path, scan: FileScan) -> None:
@@ -65,10 +70,11 @@ def _rewrite(file: Path, scan: FileScan) -> None:
 def recover(path: Path) -> dict[str, Any]:
     """Make a recording open again, keeping every message that can be read.
 
-    Returns ``{"path", "rewritten": [file names], "messages": n, "damage": [what could not be kept]}``.
+    Returns ``{"path", "rewritten": [file names], "metadata_rewritten": bool, "messages": n, "damage": [what could
+    not be kept]}``.
     """
     path = Path(path)
-    files = _mcap_files(path)
+    files, listed = _mcap_files(path)
     rewritten: list[str] = []
     damage: list[Damage] = []
     records: list[FileRecord] = []
@@ -93,13 +99,17 @@ def recover(path: Path) -> dict[str, Any]:
             record.add(message.log_time_ns)
             topics[message.topic].count += 1
         records.append(record)
-    if rewritten or not (path / METADATA).exists():
+    metadata = path / METADATA
+    if not listed and metadata.exists():  # unreadable, or naming files that are not there: kept, for forensics
+        metadata.replace(path / f"{METADATA}.damaged")
+    if rewritten or not listed:
         write_metadata(path, "mcap", records, list(topics.values()))
     for part in path.glob(".*.part"):  # a sqlite3 file its recorder never closed: nothing in it is committed
         shutil.rmtree(part, ignore_errors=True)
     return {
         "path": str(path),
         "rewritten": rewritten,
+        "metadata_rewritten": bool(rewritten) or not listed,
         "messages": sum(r.count for r in records),
         "damage": [d.as_dict() for d in damage],
     }

@@ -121,6 +121,34 @@ def test_recover_rewrites_a_damaged_file_from_every_readable_chunk(tmp_path):
     assert recover(bag)["rewritten"] == []  # idempotent
 
 
+@pytest.mark.parametrize(
+    "damage",
+    [b"rosbag2_bagfile_information: [\n", b"\xff\xfe not UTF-8\n", "missing file"],
+    ids=["not YAML", "not UTF-8", "a listed file missing"],
+)
+def test_a_damaged_metadata_file_is_refused_in_one_line_and_recover_rewrites_it(tmp_path, damage):
+    """Its readers said 'try: freefall bag recover' (not UTF-8: a traceback), and recover answered 'opens already',
+    leaving it as it was: the advice went round in a circle."""
+    bag = tmp_path / "rec"
+    record(bag, 30, split_duration=1.0)  # three files
+    metadata = bag / "metadata.yaml"
+    if damage == "missing file":
+        metadata.write_text(metadata.read_text().replace("rec_2.mcap", "rec_7.mcap"))
+    else:
+        metadata.write_bytes(damage)
+    with pytest.raises(RecordingError) as refused:
+        bag_info(bag)
+    assert "\n" not in str(refused.value) and "freefall bag recover" in str(refused.value)
+    done = recover(bag)
+    assert done["metadata_rewritten"] and done["rewritten"] == [] and done["messages"] == 30
+    assert (bag / "metadata.yaml.damaged").exists()  # the original, kept for forensics
+    with Reader(bag) as reader:
+        assert reader.message_count == 30
+    listed = yaml.safe_load(metadata.read_text())["rosbag2_bagfile_information"]["relative_file_paths"]
+    assert listed == ["rec_0.mcap", "rec_1.mcap", "rec_2.mcap"]
+    assert not recover(bag)["metadata_rewritten"]  # idempotent
+
+
 def test_a_damaged_message_index_is_reported_though_every_message_is_read(tmp_path):
     bag = tmp_path / "rec"
     record(bag, 200, flush_interval=0.0)

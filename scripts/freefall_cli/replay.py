@@ -310,6 +310,8 @@ def run_recover(args: argparse.Namespace) -> int:
         raise CliError(str(err)) from None
     if done["rewritten"]:
         print(f"{done['path']}: recovered, rewrote {', '.join(done['rewritten'])}; {done['messages']} messages kept")
+    elif done["metadata_rewritten"]:
+        print(f"{done['path']}: recovered, rewrote metadata.yaml from its files; {done['messages']} messages kept")
     else:
         print(f"{done['path']}: opens already, {done['messages']} messages")
     for damage in done["damage"]:
