@@ -318,6 +318,37 @@ def test_node_dies_with_a_killed_test_run(pytester):
         run.wait()
 
 
+@pytest.mark.unit
+def test_a_child_whose_parent_ended_before_it_asked_to_end_with_it_ends_at_once():
+    """The kernel sends the parent-death signal only for a parent that ends after the request: a child that makes
+    it late (a busy machine, between fork and exec) must see that and end itself. In the suite a console node
+    started as its command was SIGKILLed lived on."""
+    code = textwrap.dedent(
+        """
+        import os, time
+        from freefall_common.processes import end_with
+        parent = os.getpid()
+        child = os.fork()
+        if child == 0:
+            os.close(1), os.close(2)  # (the test reads the parent's output to its end)
+            time.sleep(1.0)  # the parent has ended by now
+            end_with(parent)
+            time.sleep(600)
+            os._exit(0)
+        print(child, flush=True)
+        os._exit(0)
+        """
+    )
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=30, check=True).stdout
+    child = psutil.Process(int(out))
+    try:
+        _, alive = psutil.wait_procs([child], timeout=10)
+        assert not alive, "the orphan slept on"
+    finally:
+        with contextlib.suppress(psutil.NoSuchProcess):
+            child.kill()
+
+
 @pytest.mark.parametrize(
     ("argv", "started"),
     [

@@ -26,7 +26,7 @@ from pathlib import Path
 from typing import IO, TYPE_CHECKING
 
 from freefall_common.names import MAX_DOMAIN_ID
-from freefall_common.processes import end_with_parent
+from freefall_common.processes import ends_with_this_process
 
 if TYPE_CHECKING:
     from rclpy.node import Node
@@ -127,7 +127,7 @@ class NodeProcess:
                 stdout=log,
                 stderr=subprocess.STDOUT,
                 start_new_session=True,
-                preexec_fn=end_with_parent,
+                preexec_fn=ends_with_this_process(),
             )
         return self
 

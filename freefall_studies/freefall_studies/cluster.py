@@ -17,7 +17,7 @@ import time
 from collections.abc import Iterator
 from pathlib import Path
 
-from freefall_common.processes import end_with_parent
+from freefall_common.processes import ends_with_this_process
 
 START_TIMEOUT = 60.0  # s for the scheduler to write its address and the workers to join
 
@@ -49,7 +49,7 @@ def loopback_cluster(workers: int) -> Iterator[str]:
                 env=env,
                 stdout=subprocess.DEVNULL,
                 stderr=subprocess.DEVNULL,
-                preexec_fn=end_with_parent,
+                preexec_fn=ends_with_this_process(),
             )
         ]
         try:
@@ -66,7 +66,7 @@ def loopback_cluster(workers: int) -> Iterator[str]:
                     env=env,
                     stdout=subprocess.DEVNULL,
                     stderr=subprocess.DEVNULL,
-                    preexec_fn=end_with_parent,
+                    preexec_fn=ends_with_this_process(),
                 )
             )
             with Client(address) as client:

@@ -15,7 +15,7 @@ import numpy as np
 from freefall_common.flight import FLIGHT_FIELDS
 from freefall_common.gears import DEFAULT_LIMITS
 from freefall_common.limits import GearLimits
-from freefall_common.processes import end_with_parent
+from freefall_common.processes import end_with
 from freefall_sim.model import load_parameters
 from freefall_studies.cases import CaseSpec, StudyError, evaluate_case
 
@@ -135,9 +135,7 @@ def _start_worker(parent: int) -> None:
     pool's pipes open for the others (none ever reads an end of file) and the model's ~0.5 GB. Ctrl-C is the
     parent's to handle (it stops the workers): in a worker it would end the case it runs, or print a traceback."""
     signal.signal(signal.SIGINT, signal.SIG_IGN)
-    end_with_parent()
-    if os.getppid() != parent:  # it ended before the request was made
-        os._exit(1)
+    end_with(parent)
 
 
 def run_sweep(

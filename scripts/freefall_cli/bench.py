@@ -17,7 +17,7 @@ from collections.abc import Callable, Iterator
 from pathlib import Path
 from typing import TYPE_CHECKING
 
-from freefall_common.processes import end_with_parent
+from freefall_common.processes import ends_with_this_process
 
 if TYPE_CHECKING:
     from freefall_rig.client import RigClient
@@ -66,7 +66,7 @@ def cpu_load(processes: int) -> Iterator[None]:
     hogs = [
         # each ends with this process, however it ends: a killed benchmark left them spinning for good
         subprocess.Popen(
-            [sys.executable, "-c", "while True: pass"], stdout=subprocess.DEVNULL, preexec_fn=end_with_parent
+            [sys.executable, "-c", "while True: pass"], stdout=subprocess.DEVNULL, preexec_fn=ends_with_this_process()
         )
         for _ in range(processes)
     ]
@@ -272,7 +272,9 @@ def _bare_thread(ticks: int) -> subprocess.Popen:
     """A process that only wakes on a 100 Hz schedule as the sim's realtime loop does (an Event wait until each
     due time) and prints its sorted lateness (s): what this machine gives any such thread."""
     code = BARE_THREAD.format(ticks=ticks)
-    return subprocess.Popen([sys.executable, "-c", code], stdout=subprocess.PIPE, text=True, preexec_fn=end_with_parent)
+    return subprocess.Popen(
+        [sys.executable, "-c", code], stdout=subprocess.PIPE, text=True, preexec_fn=ends_with_this_process()
+    )
 
 
 def _lone_fast_extension(client: RigClient) -> dict:
@@ -682,7 +684,7 @@ def _transport_floor(readers: int, repeat: int, ticks: int = FLOOR_TICKS) -> dic
                     text=True,
                     timeout=180,
                     check=True,
-                    preexec_fn=end_with_parent,
+                    preexec_fn=ends_with_this_process(),
                 )
                 runs.append(json.loads(done.stdout.splitlines()[-1]))
         finally:

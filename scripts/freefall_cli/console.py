@@ -7,7 +7,7 @@ import os
 import subprocess
 
 from freefall_cli.common import CliError
-from freefall_common.processes import end_with_parent
+from freefall_common.processes import ends_with_this_process
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:
@@ -75,7 +75,7 @@ def _with_rig(args: argparse.Namespace, argv: list[str], domain: int | None) -> 
         ) as rig:
             print(f"rig: {args.with_rig} mode on ROS domain {rig.domain_id}, recording to {rig.bag}", flush=True)
             console = subprocess.Popen(  # (it ends with this process, as the rig's nodes do)
-                argv, env=dict(os.environ, ROS_DOMAIN_ID=str(rig.domain_id)), preexec_fn=end_with_parent
+                argv, env=dict(os.environ, ROS_DOMAIN_ID=str(rig.domain_id)), preexec_fn=ends_with_this_process()
             )
             try:
                 return console.wait()
