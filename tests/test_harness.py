@@ -349,21 +349,29 @@ def test_a_child_whose_parent_ended_before_it_asked_to_end_with_it_ends_at_once(
             child.kill()
 
 
+HOLD_A_CLUSTER = """
+import time
+from freefall_studies.cluster import loopback_cluster
+with loopback_cluster(1):
+    time.sleep(600)
+"""
+
+
 @pytest.mark.parametrize(
     ("argv", "started"),
     [
-        (["bench", "model", "--load", "2", "--min-seconds", "60"], 2),  # its two busy loops
-        (["console", "--with-rig", "fast", "--port", "0"], 3),  # the rig's two nodes and the console's
+        (["-m", "freefall_cli", "bench", "model", "--load", "2", "--min-seconds", "60"], 2),  # its two busy loops
+        (["-m", "freefall_cli", "console", "--with-rig", "fast", "--port", "0"], 3),  # the rig's nodes, the console's
+        (["-c", HOLD_A_CLUSTER], 3),  # a Dask scheduler, the worker command and its worker (a bench sweep's, a test's)
     ],
-    ids=["bench's CPU load", "console with a rig"],
+    ids=["bench's CPU load", "console with a rig", "a loopback Dask cluster"],
 )
 def test_a_killed_command_leaves_none_of_its_processes_behind(tmp_path, argv, started):
     """SIGKILL (no handler runs): every process the command started ends too. The busy loops of ``bench --load``
-    spun on for good before, and the console's node kept its port."""
-    env = {**os.environ, "FREEFALL_ROOT": str(tmp_path)}  # the console's recording goes to <root>/runs
-    command = subprocess.Popen(
-        [sys.executable, "-m", "freefall_cli", *argv], env=env, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL
-    )
+    spun on for good before, the console's node kept its port, and a cluster's scheduler and workers lived on."""
+    # the console's recording goes to <root>/runs, and a cluster's scratch to TMPDIR (a killed holder leaves it)
+    env = {**os.environ, "FREEFALL_ROOT": str(tmp_path), "TMPDIR": str(tmp_path)}
+    command = subprocess.Popen([sys.executable, *argv], env=env, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
     children: list[psutil.Process] = []
     try:
 

@@ -280,37 +280,3 @@ def test_a_local_sweep_stopped_or_killed_leaves_no_worker_behind(signal_name):
             with contextlib.suppress(psutil.NoSuchProcess):
                 process.kill()
         sweep.wait()
-
-
-def test_a_loopback_cluster_ends_with_the_process_that_started_it(tmp_path):
-    """A process holding a loopback cluster (a benchmark, a test) SIGKILLed: the scheduler and the workers end
-    too. They lived on before, the scheduler listening and the workers waiting for it."""
-    import os
-    import subprocess
-    import sys
-
-    import psutil
-
-    code = (
-        "import time\nfrom freefall_studies.cluster import loopback_cluster\n"
-        "with loopback_cluster(1) as address:\n    print(address, flush=True)\n    time.sleep(600)\n"
-    )
-    # (its scratch directory in the test's: a killed holder cannot remove it)
-    env = {**os.environ, "TMPDIR": str(tmp_path)}
-    holder = subprocess.Popen([sys.executable, "-c", code], stdout=subprocess.PIPE, text=True, env=env)
-    cluster: list[psutil.Process] = []
-    try:
-        assert holder.stdout is not None and holder.stdout.readline().startswith("tcp://127.0.0.1:")
-        cluster = psutil.Process(holder.pid).children(recursive=True)
-        commands = [" ".join(p.cmdline()) for p in cluster]
-        assert any("dask scheduler" in c for c in commands) and any("dask worker" in c for c in commands), commands
-        holder.kill()
-        holder.wait()
-        _, alive = psutil.wait_procs(cluster, timeout=20)
-        assert not alive, [" ".join(p.cmdline())[:80] for p in alive]
-    finally:
-        holder.kill()
-        holder.wait()
-        for process in cluster:
-            with contextlib.suppress(psutil.NoSuchProcess):
-                process.kill()
